@@ -10,6 +10,7 @@ defaults, childclass inheritance and the default axis are exactly MuJoCo's.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -75,6 +76,8 @@ class Arm:
     """(dof,): MuJoCo's qpos0 of each joint; the joint's motion is q - q_ref."""
     source: Path | None = None
     """The MJCF file the arm was loaded from, if any."""
+    memo: dict[object, object] = field(default_factory=dict, init=False, repr=False)
+    """Values derived from the arm once and kept with it (the IK solvers' caches)."""
 
     @property
     def dof(self) -> int:
@@ -102,7 +105,7 @@ class Arm:
                 f"{self.name}: expected {self.dof} joint values ({', '.join(self.joint_names)}),"
                 f" got shape {arr.shape}"
             )
-        if not np.all(np.isfinite(arr)):
+        if not math.isfinite(arr.dot(arr)) and not np.isfinite(arr).all():
             raise InputError(f"{self.name}: joint values must be finite, got {arr.tolist()}")
         return arr
 
@@ -122,8 +125,8 @@ class Arm:
         return np.all((q >= self.lower - tol) & (q <= self.upper + tol), axis=-1)
 
     def clip(self, q: np.ndarray) -> np.ndarray:
-        """``q`` clipped to the joint limits."""
-        return np.clip(q, self.lower, self.upper)
+        """``q`` clipped to the joint limits (a new array)."""
+        return np.minimum(np.maximum(q, self.lower), self.upper)
 
     def qpos(self, q: np.ndarray) -> np.ndarray:
         """The full MuJoCo qpos for chain values ``q``, other joints at home."""

@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from controller.arm import Arm
-from controller.ik.chain import chain_model
+from controller.ik.chain import ChainModel, chain_model
 from controller.ik.extrapolate import Extrapolation
 from controller.ik.target import IKResult, Status, Target
 from controller.ik.wrap import angle_within, wrapping
@@ -32,6 +32,8 @@ MAX_ITER = 5000
 """Default cap on passes, over all restarts."""
 STEP_CAP = math.pi / 4
 """Largest turn of one joint in one visit, rad."""
+ON_AXIS = 1e-18
+"""Squared distance (m²) from a joint's axis below which a point counts as on it."""
 STALL_PASSES = 10
 STALL_RATIO = 0.9
 """A run whose error has not dropped below STALL_RATIO of its value STALL_PASSES ago restarts."""
@@ -168,22 +170,28 @@ def solve_ccd(
     )  # fmt: skip
 
 
-def root_turn(arm: Arm, q: np.ndarray, target_pos: np.ndarray) -> float:
+def root_turn(arm: Arm, ch: ChainModel, q: np.ndarray, target_pos: np.ndarray) -> float:
     """The CCD turn (rad) of the first joint, a hinge, that points the end effector at
-    ``target_pos`` from configuration ``q``, within its limits (0 for a slide). Reads the arm's
-    chain model, which must already be at ``q``."""
+    ``target_pos`` (in the frame of ``ch``) from configuration ``q``, within its limits (0 for a
+    slide, or where the end effector or the target lies on the joint's axis). ``ch``, a chain
+    model of the arm, must already be at ``q``."""
     if arm.is_slide[0]:
         return 0.0
-    ch = chain_model(arm)
     k, p, ee, t = ch.axes[0].tolist(), ch.anchors[0].tolist(), ch.pos.tolist(), target_pos.tolist()
     ax, ay, az = ee[0] - p[0], ee[1] - p[1], ee[2] - p[2]
     bx, by, bz = t[0] - p[0], t[1] - p[1], t[2] - p[2]
-    ka = k[0] * ax + k[1] * ay + k[2] * az
-    kb = k[0] * bx + k[1] * by + k[2] * bz
-    cos_term = ax * bx + ay * by + az * bz - ka * kb
-    sin_term = k[0] * (ay * bz - az * by) + k[1] * (az * bx - ax * bz) + k[2] * (ax * by - ay * bx)
-    if cos_term == 0.0 and sin_term == 0.0:
+    # k × a and k × b: the lever arms of the end effector and the target about the axis,
+    # turned by 90°; the turn is the signed angle between them.
+    cax, cay, caz = k[1] * az - k[2] * ay, k[2] * ax - k[0] * az, k[0] * ay - k[1] * ax
+    cbx, cby, cbz = k[1] * bz - k[2] * by, k[2] * bx - k[0] * bz, k[0] * by - k[1] * bx
+    if cax * cax + cay * cay + caz * caz < ON_AXIS or cbx * cbx + cby * cby + cbz * cbz < ON_AXIS:
         return 0.0
+    cos_term = cax * cbx + cay * cby + caz * cbz
+    sin_term = (
+        k[0] * (cay * cbz - caz * cby)
+        + k[1] * (caz * cbx - cax * cbz)
+        + k[2] * (cax * cby - cay * cbx)
+    )
     start = float(q[0])
     new = angle_within(start + math.atan2(sin_term, cos_term), arm.lower[0], arm.upper[0],
                        bool(wrapping(arm)[0]))  # fmt: skip

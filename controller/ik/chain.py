@@ -13,10 +13,9 @@ few microseconds per call. The MjData is private to the cache entry: not thread 
 from __future__ import annotations
 
 import math
-import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TypeVar
+from typing import TypeVar, cast
 
 import mujoco
 import numpy as np
@@ -69,7 +68,10 @@ class ChainModel:
         return math.sqrt(mujoco.mju_dot3(self.rotvec, self.rotvec))
 
 
-def _build(arm: Arm) -> ChainModel:
+def build_chain(arm: Arm, error_slot: bool = False) -> ChainModel:
+    """A new ChainModel of ``arm``. With ``error_slot`` the end-effector body gets a child body
+    (id ee_body + 1), so that data.xpos[ee_body : ee_body + 2] is one contiguous 6-vector whose
+    second half the caller may overwrite after each mj_kinematics."""
     spec = mujoco.MjSpec()
     spec.modelname = f"{arm.name}_chain"
     parent = spec.worldbody
@@ -86,8 +88,11 @@ def _build(arm: Arm) -> ChainModel:
         )  # fmt: skip
         parent = body
     mujoco.mju_mat2Quat(quat, np.ascontiguousarray(arm.fixed_rot[-1]).reshape(-1))
-    parent.add_body(name="ee", pos=arm.fixed_pos[-1], quat=quat, mass=1e-3,
-                    inertia=[1e-6, 1e-6, 1e-6], explicitinertial=True)  # fmt: skip
+    ee = parent.add_body(name="ee", pos=arm.fixed_pos[-1], quat=quat, mass=1e-3,
+                         inertia=[1e-6, 1e-6, 1e-6], explicitinertial=True)  # fmt: skip
+    if error_slot:
+        ee.add_body(name="error_slot", mass=1e-3, inertia=[1e-6, 1e-6, 1e-6],
+                    explicitinertial=True)  # fmt: skip
     model = spec.compile()
     data = mujoco.MjData(model)
     data.qpos[:] = arm.home
@@ -101,18 +106,17 @@ def _build(arm: Arm) -> ChainModel:
 
 
 def per_arm(build: Callable[[Arm], _T]) -> Callable[[Arm], _T]:
-    """``build`` memoised per arm: the value is made on first use and kept while the arm lives."""
-    cache: weakref.WeakKeyDictionary[Arm, _T] = weakref.WeakKeyDictionary()
+    """``build`` memoised per arm: the value is made on first use and kept in ``arm.memo``."""
 
     def get(arm: Arm) -> _T:
-        value = cache.get(arm)
+        value = arm.memo.get(build)
         if value is None:
-            value = cache[arm] = build(arm)
-        return value
+            value = arm.memo[build] = build(arm)
+        return cast(_T, value)
 
     get.__doc__ = build.__doc__
     return get
 
 
-chain_model = per_arm(_build)
+chain_model = per_arm(build_chain)
 """``chain_model(arm)``: the arm's ChainModel, built on first use."""
