@@ -41,8 +41,9 @@ from mujoco import (
     mj_comPos,
     mj_jacBody,
     mj_kinematics,
-    mju_add,
     mju_addScl,
+    mju_addTo,
+    mju_addToScl,
     mju_boxQP,
     mju_cholFactor,
     mju_cholSolve,
@@ -59,6 +60,7 @@ from mujoco import (
     mju_scl,
     mju_sub,
     mju_sub3,
+    mju_subFrom,
 )
 
 from controller.arm import Arm
@@ -124,7 +126,6 @@ class _Work:
     """(index, lower, upper) of each joint that wraps."""
     span_lo: np.ndarray
     span_hi: np.ndarray
-    q: list[np.ndarray]
     dq: np.ndarray
     z: np.ndarray
     box: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
@@ -155,7 +156,7 @@ class _Work:
                         for i in np.flatnonzero(wraps).tolist()),
             span_lo=np.where(arm.limited, arm.lower, -np.pi),
             span_hi=np.where(arm.limited, arm.upper, np.pi),
-            q=[np.zeros(n), np.zeros(n)], dq=np.zeros(n), z=np.zeros(n), box=box,
+            dq=np.zeros(n), z=np.zeros(n), box=box,
             shift=np.zeros(3), tqc=np.zeros(4), normal=normal,
             accel=(np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(n), np.zeros(n)),
         )  # fmt: skip
@@ -191,7 +192,8 @@ def _descend(
 ) -> tuple[np.ndarray, float, bool, int, float, float]:  # fmt: skip
     """One LM descent from ``start``, pulled towards ``q0``, on the chain placed in the target
     frame (``full``: the target has an orientation): (last q, its |e|², converged, steps, its
-    squared position error, its squared orientation error).
+    squared position error, its squared orientation error). The q returned is the chain's
+    qpos itself, valid until the next descent.
 
     Each step is the box-constrained minimum of the damped model (mju_boxQP), the box keeping
     every joint within its limits, except a joint whose range is a full turn: it is left free
@@ -212,17 +214,14 @@ def _descend(
         e_here, probe, jdq = e_here[:3], probe[:3], jdq[:3]
     dq, z = w.dq, w.z
     ptol2, rtol2 = tol[0] * tol[0], tol[1] * tol[1]
-    both2 = min(ptol2, rtol2) if full else ptol2
-    q, q_new = w.q
+    both2, either2 = (min(ptol2, rtol2), ptol2 + rtol2) if full else (ptol2, 0.0)
+    q = qpos
     q[:] = start
-
-    qpos[:] = q
     mj_kinematics(model, data)
     if face:
         turn = root_turn(arm, ch, q, ORIGIN)
         if abs(turn) > FACE_TARGET:
             q[0] += turn
-            qpos[:] = q
             mj_kinematics(model, data)
     if full:
         mju_quat2Vel(er, xquat, 1.0)
@@ -234,7 +233,7 @@ def _descend(
     window_err, window_end = err, (STALL_WINDOW if stall else budget)
     while True:
         if err <= both2 or (
-            full and err <= ptol2 + rtol2 and mju_dot3(ep, ep) <= ptol2
+            err <= either2 and mju_dot3(ep, ep) <= ptol2
             and mju_dot3(er, er) <= rtol2
         ):  # fmt: skip
             return q, err, True, steps, mju_dot3(ep, ep), mju_dot3(er, er) if full else 0.0
@@ -271,8 +270,9 @@ def _descend(
                 if accelerate:
                     # Geodesic acceleration: the second-order correction along dq, from the
                     # error at q + h·dq: a = -(JᵀJ + λI)⁻¹ Jᵀ (2/h) ((e(q + h·dq) - e) / h - J dq).
-                    mju_addScl(qpos, q, dq, ACCEL_PROBE)
+                    mju_addToScl(q, dq, ACCEL_PROBE)
                     mj_kinematics(model, data)
+                    mju_addToScl(q, dq, -ACCEL_PROBE)
                     if full:
                         mju_quat2Vel(er, xquat, 1.0)
                     mju_mulMatVec(jdq, jac, dq)
@@ -290,8 +290,7 @@ def _descend(
                 if norm > STEP_CAP:
                     mju_scl(dq, dq, STEP_CAP / norm)
                     norm = STEP_CAP
-                mju_add(q_new, q, dq)
-                qpos[:] = q_new
+                mju_addTo(q, dq)
                 mj_kinematics(model, data)
                 if full:
                     mju_quat2Vel(er, xquat, 1.0)
@@ -300,14 +299,14 @@ def _descend(
                 if err_new < err:
                     if history is not None:
                         history.append(math.sqrt(err_new))
-                    q, q_new = q_new, q
                     if err_new > SURE_GAIN * err:
                         # The predicted decrease of |e|², e·e - |e + J dq|², is at most e·e:
                         # below SURE_GAIN·e·e the gain is surely high enough for the largest
                         # shrink.
                         predicted = lam * norm * norm - mju_dot(grad, dq)
                         gain = (err - err_new) / predicted if predicted > 0.0 else 1.0
-                        lam *= max(LAMBDA_SHRINK, 1.0 - (2.0 * gain - 1.0) ** 3)
+                        shrink = 1.0 - (2.0 * gain - 1.0) ** 3
+                        lam *= shrink if shrink > LAMBDA_SHRINK else LAMBDA_SHRINK
                     else:
                         lam *= LAMBDA_SHRINK
                     if lam < LAMBDA_MIN:
@@ -315,12 +314,12 @@ def _descend(
                     nu = 2.0
                     err = err_new
                     break
+                mju_subFrom(q, dq)
                 if history is not None:
                     history.append(math.sqrt(err))
             lam *= nu
             nu *= 2.0
             if lam > LAMBDA_MAX or steps >= budget:
-                qpos[:] = q
                 mj_kinematics(model, data)
                 if full:
                     mju_quat2Vel(er, xquat, 1.0)
@@ -354,7 +353,7 @@ def solve_dls(
     tol = (pos_tol, rot_tol)
     rng: np.random.Generator | None = None
     seed_q = q0
-    best_q, best_err, pos_err, rot_err = seed_q, math.inf, math.inf, math.inf
+    best_q, best_err, pos_err, rot_err = q0.copy(), math.inf, math.inf, math.inf
     steps_total = 0
     converged = False
     restarts = 0
@@ -386,6 +385,9 @@ def solve_dls(
                 rng = np.random.default_rng(seed)
             seed_q = rng.uniform(w.span_lo, w.span_hi)
         restarts += 1
+    # A step to a joint's limit can end one rounding error beyond it.
+    np.maximum(best_q, arm.lower, out=best_q)
+    np.minimum(best_q, arm.upper, out=best_q)
     status = Status.of(converged, unreachable, steps_total >= max_iter)
     return IKResult(
         q=best_q, status=status, iterations=steps_total, pos_err=pos_err, rot_err=rot_err,
