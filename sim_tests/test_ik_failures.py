@@ -177,7 +177,7 @@ def test_a_target_that_makes_ccd_crawl_stops_at_the_cap() -> None:
     # steps, for thousands of passes. The pass cap ends it, with the best pose found.
     arm = load_arm("chain10")
     top = mujoco_pose(arm, np.zeros(arm.dof))[0]
-    target = Target.make(top - [0.0, 0.0, 1e-4] + [1e-3, 0.0, 0.0])
+    target = Target.make(top - [0.0, 0.0, 1e-5] + [1e-4, 0.0, 0.0])
     result = solve(arm, target, method="ccd", pos_tol=1e-9, max_iter=50, time_limit=None,
                    record=True)  # fmt: skip
     assert result.status is Status.ITERATION_LIMIT

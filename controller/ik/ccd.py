@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from controller.arm import Arm
-from controller.ik.chain import ChainModel, chain_model
+from controller.ik.chain import ON_AXIS, ChainModel, chain_model
 from controller.ik.extrapolate import Extrapolation
 from controller.ik.target import IKResult, Status, Target
 from controller.ik.wrap import angle_within, wrapping
@@ -32,8 +32,6 @@ MAX_ITER = 5000
 """Default cap on passes, over all restarts."""
 STEP_CAP = math.pi / 4
 """Largest turn of one joint in one visit, rad."""
-ON_AXIS = 1e-18
-"""Squared distance (m²) from a joint's axis below which a point counts as on it."""
 STALL_PASSES = 10
 STALL_RATIO = 0.9
 """A run whose error has not dropped below STALL_RATIO of its value STALL_PASSES ago restarts."""
@@ -184,7 +182,8 @@ def root_turn(arm: Arm, ch: ChainModel, q: np.ndarray, target_pos: np.ndarray) -
     # turned by 90°; the turn is the signed angle between them.
     cax, cay, caz = k[1] * az - k[2] * ay, k[2] * ax - k[0] * az, k[0] * ay - k[1] * ax
     cbx, cby, cbz = k[1] * bz - k[2] * by, k[2] * bx - k[0] * bz, k[0] * by - k[1] * bx
-    if cax * cax + cay * cay + caz * caz < ON_AXIS or cbx * cbx + cby * cby + cbz * cbz < ON_AXIS:
+    near = ON_AXIS * ON_AXIS
+    if cax * cax + cay * cay + caz * caz < near or cbx * cbx + cby * cby + cbz * cbz < near:
         return 0.0
     cos_term = cax * cbx + cay * cby + caz * cbz
     sin_term = (

@@ -24,6 +24,8 @@ from controller.arm import Arm
 from controller.ik.target import Target
 
 _T = TypeVar("_T")
+ON_AXIS = 1e-6
+"""A point closer than this (m) to a joint's axis counts as on it: the joint cannot move it."""
 _HINGE = mujoco.mjtJoint.mjJNT_HINGE
 _SLIDE = mujoco.mjtJoint.mjJNT_SLIDE
 

@@ -4,7 +4,10 @@ Both methods converge linearly, and slowly where successive passes keep moving t
 same way (a bent chain folding towards a target). After a pass that lowered the error, the
 joints are moved again along that pass's displacement, ``boost`` times as far; a trial that
 lowers the error is kept and doubles ``boost`` (up to BOOST_MAX), a failed one is dropped and
-resets it. A trial costs one forward kinematics.
+shrinks it by BACKOFF (not below BOOST). The pass after a long jump often corrects sideways, so
+one failure does not mean the valley has ended: a reset there would keep ``boost`` small, too
+little near a stretched arm, where a pass gains only 1-2 % and a valley takes hundreds of
+passes. A trial costs one forward kinematics.
 """
 
 from __future__ import annotations
@@ -20,7 +23,10 @@ from controller.ik.target import Target
 from controller.ik.wrap import wrap_into_limits, wrapping
 
 BOOST = 1.0
-BOOST_MAX = 8.0
+BOOST_MAX = 1024.0
+"""First and largest extrapolation factor."""
+BACKOFF = 0.7
+"""Factor on ``boost`` after a failed trial."""
 
 
 @dataclass
@@ -61,6 +67,6 @@ class Extrapolation:
         if math.hypot(trial_pos, trial_rot) < err:
             self.boost = min(2.0 * self.boost, BOOST_MAX)
             return trial, trial_pos, trial_rot
-        self.boost = BOOST
+        self.boost = max(BOOST, BACKOFF * self.boost)
         self.ch.set(q)
         return q, pos_err, rot_err

@@ -10,10 +10,10 @@ reached and the chain is stretched along the line towards it. Otherwise each pas
   where the forward pass put them: for one point, the signed angle between the projections of
   p_j - p_i and p'_j - p_i onto the plane normal to the axis; for several, the weighted
   least-squares fit (the end effector weighs most), clamped to the joint limits (a full-turn
-  joint wraps instead). A point on
-  the axis (coinciding anchors, a spherical wrist) does not count. The joint angles come out of
-  this pass directly, and forward kinematics (MuJoCo, on the chain model) places the points
-  for the next joint.
+  joint wraps instead). A point on the axis (coinciding anchors, a spherical wrist, the end
+  effector on a wrist roll) does not count: a joint that moves none of the points keeps its
+  angle. The joint angles come out of this pass directly, and forward kinematics (MuJoCo, on
+  the chain model) places the points for the next joint.
 Passes repeat until the end effector is within tolerance, accelerated by extrapolation
 (:mod:`controller.ik.extrapolate`); a run that stalls restarts, first from the configurations of
 the restart atlas (:mod:`controller.ik.atlas`) whose end effectors lie nearest the target, then
@@ -30,7 +30,7 @@ import numpy as np
 
 from controller.arm import Arm
 from controller.ik.atlas import atlas
-from controller.ik.chain import ChainModel, chain_model
+from controller.ik.chain import ON_AXIS, ChainModel, chain_model
 from controller.ik.extrapolate import Extrapolation
 from controller.ik.reach import reach
 from controller.ik.target import IKResult, MethodNotApplicable, Status, Target
@@ -103,43 +103,45 @@ def _stretched(root: list[float], lengths: list[float], target: list[float]) -> 
 
 
 def _reach_outward(
-    ch: ChainModel, q: np.ndarray, reached: list[list[float]], lower: np.ndarray,
-    upper: np.ndarray, end_weight: float, wraps: list[bool],
+    ch: ChainModel, q: list[float], reached: list[list[float]], end_weight: float,
+    lower: list[float], upper: list[float], wraps: list[bool],
 ) -> None:  # fmt: skip
-    """The backward-reaching pass with hinge constraints; updates ``q`` in place.
+    """The backward-reaching pass with hinge constraints; updates ``q`` in place. The chain
+    model must be at ``q`` on entry; forward kinematics places the points again after each
+    joint has turned (a joint's anchor and axis depend only on the joints before it).
 
     Joint i turns to bring the points beyond it as close as its hinge allows to where the
     forward pass put them: the angle maximising Σ_j w_j b_j·R(θ)a_j, a_j = p_j - p_i,
     b_j = p'_j - p_i, the weighted least-squares fit of the reached points, with weight 1 for
-    each joint anchor and ``end_weight`` for the end effector. (Fitting the next anchor alone,
-    the textbook projection, stalls on 3-D chains: a yaw joint under an upright link barely
-    moves that anchor, and the reaching positions then never turn the arm's plane to the
-    target. A planar chain has no such twist: there the next anchor alone is fitted, as
-    FABRIK does, since any other weight pulls the passes to a fixed point off the target.)
+    each joint anchor and ``end_weight`` for the end effector; a point within ON_AXIS of the
+    axis, which the joint cannot move, does not count. (Fitting the next anchor alone, the
+    textbook projection, stalls on 3-D chains: a yaw joint under an upright link barely moves
+    that anchor, and the reaching positions then never turn the arm's plane to the target. A
+    planar chain has no such twist: there the next anchor alone is fitted, as FABRIK does,
+    since any other weight pulls the passes to a fixed point off the target.)
     """
-    n = q.shape[0]
+    n = len(q)
+    ee_weight = end_weight or 1.0
+    near = ON_AXIS * ON_AXIS
     for i in range(n):
-        ch.set(q)
-        anchors = ch.anchors.tolist()
-        p = anchors[i]
-        k = ch.axes[i].tolist()
-        points = [*anchors, ch.pos.tolist()]
+        if i:
+            ch.set(q)
+        points = [*ch.anchors.tolist(), ch.pos.tolist()]
+        p = points[i]
+        k0, k1, k2 = ch.axes[i].tolist()
         cos_term = sin_term = 0.0
-        for j in range(i + 1, n + 1):
+        for j in range(i + 1, n + 1 if end_weight else i + 2):
             a0, a1, a2 = points[j][0] - p[0], points[j][1] - p[1], points[j][2] - p[2]
+            ka = k0 * a0 + k1 * a1 + k2 * a2
+            if a0 * a0 + a1 * a1 + a2 * a2 - ka * ka < near:
+                continue
             goal = reached[j]
             b0, b1, b2 = goal[0] - p[0], goal[1] - p[1], goal[2] - p[2]
-            ka = k[0] * a0 + k[1] * a1 + k[2] * a2
-            kb = k[0] * b0 + k[1] * b1 + k[2] * b2
-            if j == i + 1:
-                weight = 1.0
-            elif not end_weight:
-                break
-            else:
-                weight = end_weight if j == n else 1.0
+            kb = k0 * b0 + k1 * b1 + k2 * b2
+            weight = ee_weight if j == n else 1.0
             cos_term += weight * (a0 * b0 + a1 * b1 + a2 * b2 - ka * kb)
-            sin_term += weight * (k[0] * (a1 * b2 - a2 * b1) + k[1] * (a2 * b0 - a0 * b2)
-                                  + k[2] * (a0 * b1 - a1 * b0))  # fmt: skip
+            sin_term += weight * (k0 * (a1 * b2 - a2 * b1) + k1 * (a2 * b0 - a0 * b2)
+                                  + k2 * (a0 * b1 - a1 * b0))  # fmt: skip
         if cos_term == 0.0 and sin_term == 0.0:
             continue
         q[i] = angle_within(q[i] + math.atan2(sin_term, cos_term), lower[i], upper[i], wraps[i])
@@ -170,6 +172,7 @@ def solve_fabrik(
     out_of_reach = math.dist(root, goal) > total
     end_weight = 0.0 if reach(arm).plane_axis is not None else END_WEIGHT
     wraps = wrapping(arm).tolist()
+    lower, upper = arm.lower.tolist(), arm.upper.tolist()
     history: list[float] = []
     q = np.clip(q0, arm.lower, arm.upper)
     best_q, best_err = q.copy(), math.inf
@@ -212,7 +215,9 @@ def solve_fabrik(
         else:
             reached = _reach_inward(points, lengths, goal, wrist)
         boost.mark(q, err)
-        _reach_outward(ch, q, reached, arm.lower, arm.upper, end_weight, wraps)
+        turned = q.tolist()
+        _reach_outward(ch, turned, reached, end_weight, lower, upper, wraps)
+        q = np.array(turned)
         passes += 1
     pos_err, rot_err = ch.errors(best_q, target)
     status = Status.of(converged, unreachable or out_of_reach, passes >= max_iter)
