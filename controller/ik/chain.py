@@ -38,6 +38,8 @@ class ChainModel:
     data: mujoco.MjData
     jac: np.ndarray
     """(6, dof) buffer for mj_jacBody: rows 0-2 linear, 3-5 angular."""
+    rows: tuple[np.ndarray, np.ndarray]
+    """Views of the linear and the angular rows of ``jac``."""
     pos: np.ndarray
     """(3,) view of the end-effector position after :meth:`set`."""
     xquat: np.ndarray
@@ -100,8 +102,9 @@ def build_chain(arm: Arm, error_slot: bool = False) -> ChainModel:
     data.qpos[:] = arm.home
     mujoco.mj_kinematics(model, data)
     ee_body = arm.dof + 1
+    jac = np.zeros((6, arm.dof))
     return ChainModel(
-        model=model, data=data, jac=np.zeros((6, arm.dof)), pos=data.xpos[ee_body],
+        model=model, data=data, jac=jac, rows=(jac[:3], jac[3:]), pos=data.xpos[ee_body],
         xquat=data.xquat[ee_body], ee_body=ee_body, rotvec=np.zeros(3), anchors=data.xanchor,
         axes=data.xaxis,
     )  # fmt: skip

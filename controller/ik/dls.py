@@ -116,9 +116,13 @@ class _Work:
     """The arm's chain with its base placed in the target frame (per solve) and an error slot."""
     base: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
     """(the base position and orientation in the world, writable views of the same in ch)."""
-    e: np.ndarray
-    """(6,) view of ch's data: the end-effector position in the target frame (the position
-    error, m) and the orientation error (rad) written into the error slot."""
+    ep: np.ndarray
+    er: np.ndarray
+    """Views of ch's data: the end-effector position in the target frame (the position error,
+    m) and, in the error slot next to it, the orientation error (rad) once written."""
+    task: dict[bool, tuple[np.ndarray, ...]]
+    """Per kind of target (True: with orientation): (the error e, the Jacobian rows J of the
+    task, the error at q, the probe error, J·dq) as views of the right length."""
     lower: np.ndarray
     upper: np.ndarray
     """Joint limits, ∓inf for joints that wrap (the step's box leaves them free)."""
@@ -134,14 +138,20 @@ class _Work:
     tqc: np.ndarray
     normal: tuple[np.ndarray, ...]
     """(JᵀJ, its damped form, flat views of both and of I, Jᵀe, Jᵀe with the pull)."""
-    accel: tuple[np.ndarray, ...]
-    """(the error at q, the probe error, J·dq, Jᵀ of the curvature, the acceleration)."""
+    accel: tuple[np.ndarray, np.ndarray]
+    """(Jᵀ of the curvature, the acceleration)."""
 
     @staticmethod
     def build(arm: Arm) -> _Work:
         n = arm.dof
         ch = build_chain(arm, error_slot=True)
         ee = ch.ee_body
+        e = ch.data.xpos[ee : ee + 2].reshape(6)
+        here, probe, jdq = np.zeros(6), np.zeros(6), np.zeros(6)
+        task = {
+            True: (e, ch.jac, here, probe, jdq),
+            False: (e[:3], ch.jac[:3], here[:3], probe[:3], jdq[:3]),
+        }
         a, al, eye = np.zeros((n, n)), np.zeros((n, n)), np.eye(n)
         normal = (a, al, a.reshape(-1), al.reshape(-1), eye.reshape(-1), np.zeros(n), np.zeros(n))
         wraps = wrapping(arm)
@@ -150,15 +160,14 @@ class _Work:
         base = (model.body_pos[1].copy(), model.body_quat[1].copy(), model.body_pos[1],
                 model.body_quat[1])  # fmt: skip
         return _Work(
-            ch=ch, base=base, e=ch.data.xpos[ee : ee + 2].reshape(6),
+            ch=ch, base=base, ep=e[:3], er=e[3:], task=task,
             lower=np.where(wraps, -np.inf, arm.lower), upper=np.where(wraps, np.inf, arm.upper),
             wraps=tuple((i, float(arm.lower[i]), float(arm.upper[i]))
                         for i in np.flatnonzero(wraps).tolist()),
             span_lo=np.where(arm.limited, arm.lower, -np.pi),
             span_hi=np.where(arm.limited, arm.upper, np.pi),
-            dq=np.zeros(n), z=np.zeros(n), box=box,
-            shift=np.zeros(3), tqc=np.zeros(4), normal=normal,
-            accel=(np.zeros(6), np.zeros(6), np.zeros(6), np.zeros(n), np.zeros(n)),
+            dq=np.zeros(n), z=np.zeros(n), box=box, shift=np.zeros(3), tqc=np.zeros(4),
+            normal=normal, accel=(np.zeros(n), np.zeros(n)),
         )  # fmt: skip
 
     def place(self, target: Target) -> None:
@@ -202,20 +211,14 @@ def _descend(
     to face the target (one CCD step) if that turn exceeds FACE_TARGET.
     """
     ch = w.ch
-    model, data, body = ch.model, ch.data, ch.ee_body
-    qpos, xquat, lower, upper = data.qpos, ch.xquat, w.lower, w.upper
-    jac_pos, jac_rot = ch.jac[:3], ch.jac[3:]
-    e, jac = (w.e, ch.jac) if full else (w.e[:3], jac_pos)
-    ep, er = w.e[:3], w.e[3:]
+    model, data, body, xquat, jac_pos, jac_rot = ch.model, ch.data, ch.ee_body, ch.xquat, *ch.rows
+    q, ep, er, lower, upper, dq, z = data.qpos, w.ep, w.er, w.lower, w.upper, w.dq, w.z
+    e, jac, e_here, probe, jdq = w.task[full]
     a, al, a_flat, al_flat, eye_flat, grad, grad_pull = w.normal
     box_lo, box_hi, factor, index = w.box
-    e_here, probe, jdq, curve, accel = w.accel
-    if not full:
-        e_here, probe, jdq = e_here[:3], probe[:3], jdq[:3]
-    dq, z = w.dq, w.z
+    curve, accel = w.accel
     ptol2, rtol2 = tol[0] * tol[0], tol[1] * tol[1]
     both2, either2 = (min(ptol2, rtol2), ptol2 + rtol2) if full else (ptol2, 0.0)
-    q = qpos
     q[:] = start
     mj_kinematics(model, data)
     if face:
@@ -233,40 +236,34 @@ def _descend(
     window_err, window_end = err, (STALL_WINDOW if stall else budget)
     while True:
         if err <= both2 or (
-            err <= either2 and mju_dot3(ep, ep) <= ptol2
-            and mju_dot3(er, er) <= rtol2
-        ):  # fmt: skip
-            return q, err, True, steps, mju_dot3(ep, ep), mju_dot3(er, er) if full else 0.0
-        if (
-            steps >= budget
-            or perf_counter() > deadline
-            or (steps >= window_end and err > STALL_RATIO * window_err and err > PATIENT_ERROR)
+            err <= either2 and mju_dot3(ep, ep) <= ptol2 and mju_dot3(er, er) <= rtol2
         ):
-            return q, err, False, steps, mju_dot3(ep, ep), mju_dot3(er, er) if full else 0.0
+            return q, err, True, steps, mju_dot3(ep, ep), mju_dot3(er, er) if full else 0.0
         if steps >= window_end:
+            if err > STALL_RATIO * window_err and err > PATIENT_ERROR:
+                return q, err, False, steps, mju_dot3(ep, ep), mju_dot3(er, er) if full else 0.0
             window_err, window_end = err, steps + STALL_WINDOW
+        if steps >= budget or perf_counter() > deadline:
+            return q, err, False, steps, mju_dot3(ep, ep), mju_dot3(er, er) if full else 0.0
         mj_comPos(model, data)
         mj_jacBody(model, data, jac_pos, jac_rot, body)
         mju_mulMatTMat(a, jac, jac)
         mju_mulMatTVec(grad, jac, e)
         mju_sub(box_lo, lower, q)
         mju_sub(box_hi, upper, q)
-        pull_now = 0.0
+        step_grad, pull_now = grad, 0.0
         if pull:
             mju_sub(z, q0, q)
             pull_now = pull * min(1.0, math.sqrt(err))
+            step_grad = grad_pull
         accelerate = steps >= ACCEL_AFTER
         if accelerate:
             e_here[:] = e
         while True:
             mju_addScl(al_flat, a_flat, eye_flat, lam)
-            step_grad = grad
-            if pull_now:
+            if pull:
                 mju_addScl(grad_pull, grad, z, -lam * pull_now / (1.0 + lam))
-                step_grad = grad_pull
-            if mju_boxQP(dq, factor, index, al, step_grad, box_lo, box_hi) < 0:
-                norm = -1.0
-            else:
+            if mju_boxQP(dq, factor, index, al, step_grad, box_lo, box_hi) >= 0:
                 if accelerate:
                     # Geodesic acceleration: the second-order correction along dq, from the
                     # error at q + h·dq: a = -(JᵀJ + λI)⁻¹ Jᵀ (2/h) ((e(q + h·dq) - e) / h - J dq).
@@ -297,8 +294,6 @@ def _descend(
                 err_new = mju_dot(e, e)
                 steps += 1
                 if err_new < err:
-                    if history is not None:
-                        history.append(math.sqrt(err_new))
                     if err_new > SURE_GAIN * err:
                         # The predicted decrease of |e|², e·e - |e + J dq|², is at most e·e:
                         # below SURE_GAIN·e·e the gain is surely high enough for the largest
@@ -313,6 +308,8 @@ def _descend(
                         lam = LAMBDA_MIN
                     nu = 2.0
                     err = err_new
+                    if history is not None:
+                        history.append(math.sqrt(err))
                     break
                 mju_subFrom(q, dq)
                 if history is not None:
