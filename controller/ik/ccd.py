@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from controller.arm import Arm
-from controller.ik.chain import ON_AXIS, ChainModel, chain_model
+from controller.ik.chain import ON_AXIS, ChainModel, chain_model, per_arm
 from controller.ik.extrapolate import Extrapolation
 from controller.ik.target import IKResult, Status, Target
 from controller.ik.wrap import angle_within, wrapping
@@ -168,30 +168,37 @@ def solve_ccd(
     )  # fmt: skip
 
 
+def _root_joint(arm: Arm) -> tuple[bool, float, float, bool]:
+    """(slide, lower, upper, wraps) of the arm's first joint, as Python values."""
+    return (bool(arm.is_slide[0]), float(arm.lower[0]), float(arm.upper[0]),
+            bool(wrapping(arm)[0]))  # fmt: skip
+
+
+_root = per_arm(_root_joint)
+
+
 def root_turn(arm: Arm, ch: ChainModel, q: np.ndarray, target_pos: np.ndarray) -> float:
     """The CCD turn (rad) of the first joint, a hinge, that points the end effector at
     ``target_pos`` (in the frame of ``ch``) from configuration ``q``, within its limits (0 for a
     slide, or where the end effector or the target lies on the joint's axis). ``ch``, a chain
     model of the arm, must already be at ``q``."""
-    if arm.is_slide[0]:
+    slide, lower, upper, wraps = _root(arm)
+    if slide:
         return 0.0
-    k, p, ee, t = ch.axes[0].tolist(), ch.anchors[0].tolist(), ch.pos.tolist(), target_pos.tolist()
-    ax, ay, az = ee[0] - p[0], ee[1] - p[1], ee[2] - p[2]
-    bx, by, bz = t[0] - p[0], t[1] - p[1], t[2] - p[2]
+    (k0, k1, k2), (p0, p1, p2) = ch.axes[0].tolist(), ch.anchors[0].tolist()
+    ee, t = ch.pos.tolist(), target_pos.tolist()
+    ax, ay, az = ee[0] - p0, ee[1] - p1, ee[2] - p2
+    bx, by, bz = t[0] - p0, t[1] - p1, t[2] - p2
     # k × a and k × b: the lever arms of the end effector and the target about the axis,
     # turned by 90°; the turn is the signed angle between them.
-    cax, cay, caz = k[1] * az - k[2] * ay, k[2] * ax - k[0] * az, k[0] * ay - k[1] * ax
-    cbx, cby, cbz = k[1] * bz - k[2] * by, k[2] * bx - k[0] * bz, k[0] * by - k[1] * bx
+    cax, cay, caz = k1 * az - k2 * ay, k2 * ax - k0 * az, k0 * ay - k1 * ax
+    cbx, cby, cbz = k1 * bz - k2 * by, k2 * bx - k0 * bz, k0 * by - k1 * bx
     near = ON_AXIS * ON_AXIS
     if cax * cax + cay * cay + caz * caz < near or cbx * cbx + cby * cby + cbz * cbz < near:
         return 0.0
     cos_term = cax * cbx + cay * cby + caz * cbz
     sin_term = (
-        k[0] * (cay * cbz - caz * cby)
-        + k[1] * (caz * cbx - cax * cbz)
-        + k[2] * (cax * cby - cay * cbx)
+        k0 * (cay * cbz - caz * cby) + k1 * (caz * cbx - cax * cbz) + k2 * (cax * cby - cay * cbx)
     )
     start = float(q[0])
-    new = angle_within(start + math.atan2(sin_term, cos_term), arm.lower[0], arm.upper[0],
-                       bool(wrapping(arm)[0]))  # fmt: skip
-    return new - start
+    return angle_within(start + math.atan2(sin_term, cos_term), lower, upper, wraps) - start
