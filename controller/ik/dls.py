@@ -132,8 +132,8 @@ class _Work:
     span_hi: np.ndarray
     dq: np.ndarray
     z: np.ndarray
-    box: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-    """(the step's lower and upper bounds, mju_boxQP's factor and index workspaces)."""
+    box: tuple[np.ndarray, np.ndarray, np.ndarray]
+    """(the step's lower and upper bounds, mju_boxQP's factor workspace)."""
     shift: np.ndarray
     tqc: np.ndarray
     normal: tuple[np.ndarray, ...]
@@ -155,7 +155,7 @@ class _Work:
         a, al, eye = np.zeros((n, n)), np.zeros((n, n)), np.eye(n)
         normal = (a, al, a.reshape(-1), al.reshape(-1), eye.reshape(-1), np.zeros(n), np.zeros(n))
         wraps = wrapping(arm)
-        box = (np.zeros(n), np.zeros(n), np.zeros(n * (n + 7)), np.zeros(n, dtype=np.int32))
+        box = (np.zeros(n), np.zeros(n), np.zeros(n * (n + 7)))
         model = ch.model
         base = (model.body_pos[1].copy(), model.body_quat[1].copy(), model.body_pos[1],
                 model.body_quat[1])  # fmt: skip
@@ -215,7 +215,7 @@ def _descend(
     q, ep, er, lower, upper, dq, z = data.qpos, w.ep, w.er, w.lower, w.upper, w.dq, w.z
     e, jac, e_here, probe, jdq = w.task[full]
     a, al, a_flat, al_flat, eye_flat, grad, grad_pull = w.normal
-    box_lo, box_hi, factor, index = w.box
+    box_lo, box_hi, factor = w.box
     curve, accel = w.accel
     ptol2, rtol2 = tol[0] * tol[0], tol[1] * tol[1]
     both2, either2 = (min(ptol2, rtol2), ptol2 + rtol2) if full else (ptol2, 0.0)
@@ -263,7 +263,7 @@ def _descend(
             mju_addScl(al_flat, a_flat, eye_flat, lam)
             if pull:
                 mju_addScl(grad_pull, grad, z, -lam * pull_now / (1.0 + lam))
-            if mju_boxQP(dq, factor, index, al, step_grad, box_lo, box_hi) >= 0:
+            if mju_boxQP(dq, factor, None, al, step_grad, box_lo, box_hi) >= 0:
                 if accelerate:
                     # Geodesic acceleration: the second-order correction along dq, from the
                     # error at q + h·dq: a = -(JᵀJ + λI)⁻¹ Jᵀ (2/h) ((e(q + h·dq) - e) / h - J dq).
