@@ -44,9 +44,10 @@ class Reach:
         return max(0.0, float(2.0 * self.links.max() - self.links.sum()))
 
     @cached_property
-    def root(self) -> np.ndarray:
+    def root(self) -> tuple[float, float, float]:
         """The first joint's anchor, which no joint of the chain moves."""
-        return self.arm.fixed_pos[0]
+        x, y, z = self.arm.fixed_pos[0].tolist()
+        return x, y, z
 
     @cached_property
     def plane_axis(self) -> np.ndarray | None:
@@ -67,7 +68,7 @@ class Reach:
 
     def unreachable_reason(self, target: Target, pos_tol: float, rot_tol: float) -> str | None:
         """Why ``target`` is out of reach, or None when these bounds cannot tell."""
-        dist = math.dist(target.pos, self.root)
+        dist = math.dist(target.pos.tolist(), self.root)
         if dist > self.outer + pos_tol:
             return f"{dist:.6g} m from the first joint, beyond the reach of {self.outer:.6g} m"
         if dist < self.inner - pos_tol:
