@@ -12,6 +12,7 @@ from controller.ik import Status, Target, solve
 from controller.ik.ccd import STEP_CAP
 from controller.ik.solve import check_method
 from controller.ik.target import MethodNotApplicable
+from controller.ik.wrap import angle_within, wrap_into_limits
 from sim_tests.ik_helpers import fk_target, mujoco_errors, mujoco_pose
 
 ITERATIVE = ("ccd", "fabrik", "dls")
@@ -187,3 +188,34 @@ def test_a_target_that_makes_ccd_crawl_stops_at_the_cap() -> None:
     assert result.pos_err < result.history[0]
     timed = solve(arm, target, method="ccd", pos_tol=1e-9, max_iter=10**9, time_limit=0.02)
     assert timed.status is Status.TIME_LIMIT
+
+
+def test_a_wrapping_joint_in_the_gap_of_its_range_goes_to_the_nearer_end() -> None:
+    # arm6's waist turns ±3.14158 rad: 2.5e-5 rad short of a full turn.
+    arm = load_arm("arm6")
+    wraps = np.array([True, False, False, True, False, True])
+    lower, upper = float(arm.lower[0]), float(arm.upper[0])
+    q = np.zeros(arm.dof)
+    for value, expected in ((lower - 1e-6, lower), (upper + 1e-6, upper),
+                            (lower - 0.5, lower - 0.5 + 2 * np.pi)):  # fmt: skip
+        q[0] = value
+        assert wrap_into_limits(arm, q, wraps)[0] == pytest.approx(expected, abs=1e-12)
+        assert angle_within(value, lower, upper, True) == pytest.approx(expected, abs=1e-12)
+
+
+def test_dls_reaches_a_pose_with_a_wrapping_joint_at_its_limit() -> None:
+    # The waist of the target sits at its upper limit; from this seed the descent, which lets
+    # the waist turn freely, ends a little past it, in the gap of the range. The answer must be
+    # a pose within the limits that MuJoCo confirms, not the clipped one next to it.
+    arm = load_arm("arm6")
+    q = np.array([3.14158, -1.1247093866496418, -0.4223463863809536, -1.4381872004706628,
+                  2.0656713030557925, 1.6670399977499992])  # fmt: skip
+    seed = np.array([3.076065940856933, -1.1342827986187523, -0.41758641346752473,
+                     -1.476598684871027, 2.0462327119534462, 1.6488184777007422])  # fmt: skip
+    target = fk_target(arm, q, orientation=True)
+    result = solve(arm, target, q0=seed, method="dls")
+    assert result.converged
+    assert_sane(arm, result.q)
+    pos_err, rot_err = mujoco_errors(arm, result.q, target)
+    assert pos_err <= 1e-5 and rot_err <= 1e-5
+    assert (pos_err, rot_err) == pytest.approx((result.pos_err, result.rot_err), abs=1e-9)

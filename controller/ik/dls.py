@@ -323,6 +323,19 @@ def _descend(
                 return q, err, False, steps, mju_dot3(ep, ep), mju_dot3(er, er) if full else 0.0
 
 
+def _errors(w: _Work, q: np.ndarray, full: bool) -> tuple[float, float, float]:
+    """(|e|², squared position error, squared orientation error) of ``q`` on the placed chain."""
+    ch = w.ch
+    ch.data.qpos[:] = q
+    mj_kinematics(ch.model, ch.data)
+    pos2 = mju_dot3(w.ep, w.ep)
+    if not full:
+        return pos2, pos2, 0.0
+    mju_quat2Vel(w.er, ch.xquat, 1.0)
+    rot2 = mju_dot3(w.er, w.er)
+    return pos2 + rot2, pos2, rot2
+
+
 def _outside(q: np.ndarray, w: _Work) -> bool:
     """Whether a joint that wraps has left its range."""
     values = q.tolist()
@@ -365,7 +378,11 @@ def solve_dls(
         )  # fmt: skip
         steps_total += steps
         if w.wraps and _outside(q, w):
+            # A 2π shift keeps the pose; a joint taken to the end of a range short of 2π may
+            # not: the pose there is what counts.
             q = wrap_into_limits(arm, q, wrapping(arm))
+            err, pos2, rot2 = _errors(w, q, full)
+            converged = pos2 <= pos_tol * pos_tol and rot2 <= rot_tol * rot_tol
         if err < best_err:
             best_q, best_err = q.copy(), err
             pos_err, rot_err = math.sqrt(pos2), math.sqrt(rot2)
