@@ -13,7 +13,7 @@ few microseconds per call. The MjData is private to the cache entry: not thread 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TypeVar, cast
 
@@ -53,7 +53,7 @@ class ChainModel:
     axes: np.ndarray
     """(dof, 3) view of the unit joint axes after :meth:`set`."""
 
-    def set(self, q: np.ndarray) -> None:
+    def set(self, q: np.ndarray | Sequence[float]) -> None:
         """Put the chain at ``q`` (dof,) and run mj_kinematics."""
         self.data.qpos[:] = q
         mujoco.mj_kinematics(self.model, self.data)

@@ -148,7 +148,7 @@ class _Work:
         ee = ch.ee_body
         e = ch.data.xpos[ee : ee + 2].reshape(6)
         here, probe, jdq = np.zeros(6), np.zeros(6), np.zeros(6)
-        task = {
+        task: dict[bool, tuple[np.ndarray, ...]] = {
             True: (e, ch.jac, here, probe, jdq),
             False: (e[:3], ch.jac[:3], here[:3], probe[:3], jdq[:3]),
         }
