@@ -77,7 +77,11 @@ class Arm:
     source: Path | None = None
     """The MJCF file the arm was loaded from, if any."""
     memo: dict[object, object] = field(default_factory=dict, init=False, repr=False)
-    """Values derived from the arm once and kept with it (the IK solvers' caches)."""
+    """Values derived from the arm once and kept with it (the IK solvers' caches); a copy or an
+    unpickled arm starts with none, since they hold views into MuJoCo data of their own."""
+
+    def __getstate__(self) -> dict[str, object]:
+        return {**self.__dict__, "memo": {}}
 
     @property
     def dof(self) -> int:

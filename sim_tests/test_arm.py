@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+import copy
+import pickle
+from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
-from controller.arm import load_arm, load_model
+from controller.arm import Arm, load_arm, load_model
 from controller.bundled import bundled_models
 from controller.errors import InputError, ModelError
+from controller.ik import Target, solve
 from controller.kinematics import forward
 from sim_tests.conftest import shared_scene
 
@@ -162,3 +166,18 @@ def test_arrays_are_read_only() -> None:
     arm = load_arm("desk4")
     with pytest.raises(ValueError):
         arm.lower[0] = 0.0
+
+
+@pytest.mark.parametrize(
+    "duplicate", [copy.copy, copy.deepcopy, lambda a: pickle.loads(pickle.dumps(a))]
+)
+def test_a_copied_arm_solves_like_the_original(duplicate: Callable[[Arm], Arm]) -> None:
+    # The solvers' caches hold views into MuJoCo data; a copy must build its own.
+    arm = load_arm("arm6")
+    target = Target.make([0.25, 0.1, 0.2], quat=[0.0, 1.0, 0.0, 0.0])
+    first = solve(arm, target, method="dls")
+    twin = duplicate(arm)
+    assert twin.memo == {}
+    again = solve(twin, target, method="dls")
+    assert again.status is first.status and np.array_equal(again.q, first.q)
+    assert again.pos_err == first.pos_err and again.rot_err == first.rot_err
