@@ -103,6 +103,8 @@ def test_an_unplugged_bus_ends_with_a_clear_error_in_bounded_time(desk4) -> None
             DynamixelBus(desk4, emulator.port) as bus,
         ):
             stream(bus, _sway(desk4, bus.enable().position, 3.0))
-        assert emulator.unplugged.is_set()
+        # The emulator's thread raises the flag just after it closes the pty, which the client
+        # may notice first.
+        assert emulator.unplugged.wait(timeout=1.0)
         assert time.monotonic() - began < 5.0
         assert emulator.port in str(err.value)
