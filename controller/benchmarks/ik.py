@@ -52,7 +52,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--pose-arms", nargs="*", default=list(POSE_ARMS), metavar="ARM")
     parser.add_argument("--position-arms", nargs="*", default=list(POSITION_ARMS), metavar="ARM")
-    parser.add_argument("--batch-n", type=int, default=10_000, help="targets of the batch run")
+    parser.add_argument(
+        "--batch-n", type=int, default=10_000, help="targets of the batch run (0: none)"
+    )
 
 
 def _scenes_dir() -> Path:
@@ -123,8 +125,23 @@ def _summary(times: list[float], ok: list[bool], iters: list[int] | None) -> dic
             "mean_iter": None if iters is None else float(np.mean(iters))}  # fmt: skip
 
 
+def _reference_us(truth: _Truth, calls: int = 2000) -> float:
+    """µs per mj_kinematics of the arm's model in a Python loop (median of 20 batches): the
+    machine's speed at the time of a row, measured just before it."""
+    model, data = truth.arm.model, truth.data
+    batch = calls // 20
+    samples = []
+    for _ in range(20):
+        start = time.perf_counter()
+        for _ in range(batch):
+            mujoco.mj_kinematics(model, data)
+        samples.append((time.perf_counter() - start) / batch)
+    return float(np.median(samples)) * 1e6
+
+
 def _ours(arm: Arm, targets: list[Target], method: str, tol: float, time_limit: float,
           truth: _Truth, warm: bool = False) -> tuple[dict, list[float]]:  # fmt: skip
+    reference = _reference_us(truth)
     times, ok, iters = [], [], []
     q0 = arm.mid
     for target in targets:
@@ -137,7 +154,9 @@ def _ours(arm: Arm, targets: list[Target], method: str, tol: float, time_limit: 
         iters.append(res.iterations)
         if warm:
             q0 = res.q
-    return _summary(times, ok, iters), times
+    row = _summary(times, ok, iters)
+    row["reference_us"] = reference
+    return row, times
 
 
 def _rpy(rot: np.ndarray) -> np.ndarray:
@@ -259,8 +278,10 @@ def _peer(cls: type, arm: Arm, targets: list[Target], tol: float, time_limit: fl
 
 def _print_row(arm: str, mode: str, method: str, row: dict, ratio: str = "") -> None:
     iters = f"{'-':>9}" if row["mean_iter"] is None else f"{row['mean_iter']:9.1f}"
+    reference = row.get("reference_us")
+    ref = f"{'-':>8}" if reference is None else f"{reference:8.2f}"
     print(f"{arm:<9}{mode:<13}{method:<8}{row['n']:>7}{100 * row['solved']:>9.2f}"
-          f"{row['median_us']:>10.0f}{row['mean_us']:>10.0f}{row['p95_us']:>10.0f}{iters}"
+          f"{row['median_us']:>10.0f}{row['mean_us']:>10.0f}{row['p95_us']:>10.0f}{iters}{ref}"
           f"  {ratio}")  # fmt: skip
 
 
@@ -274,8 +295,13 @@ def run(args: argparse.Namespace) -> dict:
         f"{args.n} targets per arm from FK of random configurations, seed at mid-limits, "
         f"{1e3 * args.time_limit:g} ms limit; solved = MuJoCo FK within tolerance and limits"
     )
+    print(
+        "ref µs: one mj_kinematics of the arm's model in a Python loop, timed just before the"
+        " row (the machine's speed at that time)"
+    )
     print(f"{'arm':<9}{'mode':<13}{'method':<8}{'n':>7}{'solved %':>9}{'median µs':>10}"
-          f"{'mean µs':>10}{'p95 µs':>10}{'mean it':>9}  speed (median) vs peers")  # fmt: skip
+          f"{'mean µs':>10}{'p95 µs':>10}{'mean it':>9}{'ref µs':>8}"
+          "  speed (median) vs peers")  # fmt: skip
     rows: list[dict[str, object]] = []
     plan = [(name, "pose", "dls", POSE_TOL) for name in args.pose_arms]
     for name in args.position_arms:
@@ -317,7 +343,7 @@ def run(args: argparse.Namespace) -> dict:
             _print_row(name, "pose, warm", method, warm_row)
             rows.append({"arm": name, "mode": "pose, warm", "method": method, "tol": tol,
                          **warm_row})  # fmt: skip
-    batch = _batch(args)
+    batch = _batch(args) if args.batch_n > 0 else None
     print(
         "peers: ikpy on a chain built from the arm's fixed transforms (its MJCF loader reads a"
         " hinge without axis as (0,1,0) and loses childclass ranges), its FK checked against"
