@@ -38,6 +38,9 @@ POSE_ARMS = ("arm6", "arm7", "iiwa14")
 POSITION_ARMS = ("chain10", "arm6", "desk4")
 POSE_TOL = 1e-5
 POSITION_TOL = 1e-4
+REFERENCE_EVERY = 250
+"""Every this many solves a row times 100 mj_kinematics of the arm's model: the machine's speed
+during the row (their median is printed beside it)."""
 PEER_ITER = 500
 """Iteration cap of the peers' loops (the time limit normally ends them first)."""
 
@@ -125,26 +128,22 @@ def _summary(times: list[float], ok: list[bool], iters: list[int] | None) -> dic
             "mean_iter": None if iters is None else float(np.mean(iters))}  # fmt: skip
 
 
-def _reference_us(truth: _Truth, calls: int = 2000) -> float:
-    """µs per mj_kinematics of the arm's model in a Python loop (median of 20 batches): the
-    machine's speed at the time of a row, measured just before it."""
+def _reference_us(truth: _Truth, calls: int = 100) -> float:
+    """µs per mj_kinematics of the arm's model in a Python loop, over ``calls`` calls."""
     model, data = truth.arm.model, truth.data
-    batch = calls // 20
-    samples = []
-    for _ in range(20):
-        start = time.perf_counter()
-        for _ in range(batch):
-            mujoco.mj_kinematics(model, data)
-        samples.append((time.perf_counter() - start) / batch)
-    return float(np.median(samples)) * 1e6
+    start = time.perf_counter()
+    for _ in range(calls):
+        mujoco.mj_kinematics(model, data)
+    return (time.perf_counter() - start) / calls * 1e6
 
 
 def _ours(arm: Arm, targets: list[Target], method: str, tol: float, time_limit: float,
           truth: _Truth, warm: bool = False) -> tuple[dict, list[float]]:  # fmt: skip
-    reference = _reference_us(truth)
-    times, ok, iters = [], [], []
+    times, ok, iters, references = [], [], [], []
     q0 = arm.mid
-    for target in targets:
+    for i, target in enumerate(targets):
+        if i % REFERENCE_EVERY == 0:
+            references.append(_reference_us(truth))
         start = time.perf_counter()
         res = solve(arm, target, q0, method, pos_tol=tol, rot_tol=tol, time_limit=time_limit)
         times.append(time.perf_counter() - start)
@@ -155,7 +154,7 @@ def _ours(arm: Arm, targets: list[Target], method: str, tol: float, time_limit: 
         if warm:
             q0 = res.q
     row = _summary(times, ok, iters)
-    row["reference_us"] = reference
+    row["reference_us"] = float(np.median(references))
     return row, times
 
 
