@@ -93,7 +93,11 @@ FACE_TARGET = 0.3
 """Before the first descent the first joint turns to face the target (one CCD step) if that
 turn exceeds this (rad); 0 disables it."""
 NULL_GAIN = 0.2
-"""Fraction of the way to q0 a redundant chain moves per step within the null space."""
+"""Fraction of the way to q0 a redundant chain moves per step within the null space (scaled
+down by min(1, |e|) near the solution)."""
+PULL_UNTIL = 1e-4
+"""Below this |e|² the pull is left out of the step: it would move the chain by less than
+NULL_GAIN·|e| (0.2 %) of its distance to q0."""
 ACCEL_AFTER = 10
 """Steps of a descent after which each step gets its geodesic acceleration."""
 ACCEL_PROBE = 0.1
@@ -220,6 +224,7 @@ def _descend(
     ptol2, rtol2 = tol[0] * tol[0], tol[1] * tol[1]
     both2, either2 = (min(ptol2, rtol2), ptol2 + rtol2) if full else (ptol2, 0.0)
     q[:] = start
+    dq[:] = 0.0
     mj_kinematics(model, data)
     if face:
         turn = root_turn(arm, ch, q, ORIGIN)
@@ -252,7 +257,7 @@ def _descend(
         mju_sub(box_lo, lower, q)
         mju_sub(box_hi, upper, q)
         step_grad, pull_now = grad, 0.0
-        if pull:
+        if pull and err > PULL_UNTIL:
             mju_sub(z, q0, q)
             pull_now = pull * min(1.0, math.sqrt(err))
             step_grad = grad_pull
@@ -261,7 +266,7 @@ def _descend(
             e_here[:] = e
         while True:
             mju_addScl(al_flat, a_flat, eye_flat, lam)
-            if pull:
+            if pull_now:
                 mju_addScl(grad_pull, grad, z, -lam * pull_now / (1.0 + lam))
             if mju_boxQP(dq, factor, None, al, step_grad, box_lo, box_hi) >= 0:
                 if accelerate:
