@@ -13,14 +13,14 @@ where J is nearly rank-deficient): from then on each step gets its geodesic acce
 a fraction of the step).
 
 Steps are capped; a joint whose range is a full turn is left out of the box and wrapped into
-its range at the end. A redundant chain is pulled towards ``q0`` in the damped null space of J:
-adding λ·c·(q0 - q) to -Jᵀe moves it by c·(q0 - q) along the null space of J (where JᵀJ + λI
-is λI) and by much less along the rows of J. Before the first descent the first joint turns to
-face the target (one CCD step). A descent that stalls restarts, until the tolerance, the
-iteration limit or the time limit: first from the configurations of the arm's restart atlas
-(:mod:`controller.ik.atlas`) whose end-effector poses lie nearest the target, nearest first;
-then from configurations drawn uniformly within the limits (seeded, so results are
-reproducible).
+its range at the end (a pose whose wrap changed it is checked again). A redundant chain is
+pulled towards ``q0`` in the damped null space of J: adding λ·c·(q0 - q) to -Jᵀe moves it by
+c·(q0 - q) along the null space of J (where JᵀJ + λI is λI) and by much less along the rows of
+J. Before the first descent the first joint turns to face the target (one CCD step). A descent
+that stalls restarts, until the tolerance, the iteration limit or the time limit: first from
+the configurations of the arm's restart atlas (:mod:`controller.ik.atlas`) whose end-effector
+poses lie nearest the target, nearest first; then from configurations drawn uniformly within
+the limits (seeded, so results are reproducible).
 
 The inner loop runs on a private chain model of the arm (:mod:`controller.ik.chain`) whose base
 is placed in the target's frame for each solve, so that MuJoCo's mj_kinematics gives the pose
@@ -106,9 +106,8 @@ ACCEL_RATIO = 0.75
 """Largest 2|a|/|dq| for which the acceleration a is added."""
 ATLAS_RESTARTS = 32
 """Restarts taken from the atlas (its entries nearest the target) before uniform draws."""
-
-
 ORIGIN = np.zeros(3)
+"""The target's position in its own frame, where the chain is placed."""
 ORIGIN.setflags(write=False)
 
 
