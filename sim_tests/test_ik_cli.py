@@ -118,3 +118,17 @@ def test_plot_of_three_methods(capsys, tmp_path: Path) -> None:
     assert code == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
     assert out.count("converged") == 3
+
+
+def test_bench_ik_rows_carry_a_same_run_reference(capsys, tmp_path: Path) -> None:
+    out_file = tmp_path / "ik.json"
+    code, out, _ = run(capsys, "bench", "ik", "--n", "20", "--no-peers", "--pose-arms", "arm6",
+                       "--position-arms", "desk4", "--batch-n", "0", "--json", str(out_file))  # fmt: skip
+    assert code == 0
+    figures = json.loads(out_file.read_text())
+    rows = {(r["arm"], r["mode"], r["method"]): r for r in figures["rows"]}
+    assert {("arm6", "pose", "dls"), ("arm6", "pose, warm", "dls")} <= set(rows)
+    assert {("desk4", "position", m) for m in ("ccd", "fabrik", "dls", "analytic")} <= set(rows)
+    assert all(r["reference_us"] > 0 and r["n"] == 20 and r["solved"] >= 0.9 for r in rows.values())
+    assert figures["batch"] is None and "solve_batch" not in out
+    assert "ref µs" in out
