@@ -11,8 +11,14 @@ from __future__ import annotations
 import argparse
 import gc
 import math
+import os
+import select
+import subprocess
+import sys
 import time
+import tty
 
+import numpy as np
 from dynamixel_sdk import COMM_SUCCESS, GroupSyncRead, GroupSyncWrite, PacketHandler, PortHandler
 
 from hw.emulator_process import spawned_bus
@@ -97,6 +103,40 @@ def _measure(baud: int, seconds: float, rounds: int) -> dict[str, float | int]:
     }
 
 
+_ECHO = """
+import os, sys
+fd = int(sys.argv[1])
+while (data := os.read(fd, 64)) != b"q":
+    os.write(fd, data)
+"""
+
+
+def pty_round_trip(samples: int = 400) -> dict[str, float]:
+    """µs from a write on a pty to its echo by another process, read back by busy polling as
+    the SDK does (p10, median, mean): the host's share of every request and reply."""
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    child = subprocess.Popen([sys.executable, "-c", _ECHO, str(slave)], pass_fds=(slave,))
+    trips = []
+    try:
+        for _ in range(samples + 20):
+            start = time.perf_counter()
+            os.write(master, b"x")
+            while not select.select([master], [], [], 0)[0]:
+                pass
+            os.read(master, 64)
+            trips.append(time.perf_counter() - start)
+            time.sleep(5e-4)
+    finally:
+        os.write(master, b"q")
+        child.wait(timeout=10)
+        os.close(master)
+        os.close(slave)
+    t = np.asarray(trips[20:]) * 1e6
+    return {"p10": float(np.percentile(t, 10)), "median": float(np.median(t)),
+            "mean": float(t.mean())}  # fmt: skip
+
+
 def run(args: argparse.Namespace) -> dict[str, object]:
     bauds = tuple(args.baud or BAUDS)
     print(
@@ -104,6 +144,11 @@ def run(args: argparse.Namespace) -> dict[str, object]:
         "Return Delay Time 0; cycle = GroupSyncWrite Goal Position + GroupSyncRead Present Position"
     )
     print(f"measured: best of {args.rounds} rounds of {args.seconds:g} s; median round beside it")
+    trip = pty_round_trip()
+    print(
+        "pty round trip on this host (a write, its echo by another process, read by polling): "
+        f"p10 {trip['p10']:.0f} µs, median {trip['median']:.0f} µs, mean {trip['mean']:.0f} µs"
+    )
     header = ("baud", "bytes", "wire bound", "measured", "median", "of bound", "failed")
     print("{:>9} {:>6} {:>11} {:>11} {:>11} {:>9} {:>7}".format(*header))
     rows = []
@@ -115,4 +160,4 @@ def run(args: argparse.Namespace) -> dict[str, object]:
             f"{row['measured_hz']:>8.1f} Hz {row['median_round_hz']:>8.1f} Hz "
             f"{100 * row['fraction_of_bound']:>7.1f} % {row['failures']:>7}"
         )
-    return {"servos": len(IDS), "model": MODEL, "rows": rows}
+    return {"servos": len(IDS), "model": MODEL, "pty_round_trip_us": trip, "rows": rows}
