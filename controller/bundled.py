@@ -62,3 +62,13 @@ def shared_scene(name: str) -> tuple[Path, str]:
     """(scene file, end effector) of a shared arm named in ``SHARED_SCENES``."""
     scene, ee = SHARED_SCENES[name]
     return scenes_dir() / scene, ee
+
+
+SHARED_CLIP = "cmu_example.bvh"
+"""The shared motion-capture clip that tests and benchmarks read (CMU skeleton, 31 joints)."""
+
+
+def shared_mocap(name: str = SHARED_CLIP) -> Path:
+    """A clip of the shared motion-capture folder, ``mocap`` beside the shared scenes folder
+    (see scenes_dir); the file may not exist."""
+    return scenes_dir().parent / "mocap" / name

@@ -23,3 +23,13 @@ class ConfigError(ReachctlError):
 
 class InputError(ReachctlError, ValueError):
     """An argument of the wrong shape, a NaN or an unknown name passed to a public function."""
+
+
+class BvhError(ReachctlError):
+    """A BVH file that cannot be read: the message names the file, the line and the problem."""
+
+    def __init__(self, source: object, line: int, problem: str) -> None:
+        self.source = str(source)
+        self.line = line
+        self.problem = problem
+        super().__init__(f"{self.source}: line {line}: {problem}")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -52,3 +54,50 @@ ALL_ARMS = (*BUNDLED, *SHARED_SCENES)
 def any_arm(request: pytest.FixtureRequest) -> Arm:
     """Every bundled arm and both shared scenes."""
     return load_any(request.param)
+
+
+@dataclass(frozen=True)
+class So101:
+    """The shared SO-ARM101 twice, from one CAD model: its URDF and its MJCF scene."""
+
+    urdf: Path
+    scene: Path
+
+
+@pytest.fixture
+def so101() -> So101:
+    """The shared SO-ARM101's files; skips the test where they are not on this machine."""
+    folder = bundled.scenes_dir() / "so101"
+    files = So101(folder / "so101_new_calib.urdf", folder / "scene.xml")
+    for path in (files.urdf, files.scene):
+        if not path.is_file():
+            pytest.skip(f"shared scene {path} is absent (set REACHCTL_SCENES to its folder)")
+    return files
+
+
+def shared_clip() -> Path:
+    """The shared motion-capture clip; skips the test where it is not on this machine."""
+    path = bundled.shared_mocap()
+    if not path.is_file():
+        pytest.skip(
+            f"shared clip {path} is absent (it is read from mocap/ beside the shared scenes"
+            " folder, REACHCTL_SCENES)"
+        )
+    return path
+
+
+@pytest.fixture(scope="session")
+def dask_address() -> Iterator[str]:
+    """The scheduler of a Dask LocalCluster of two single-threaded worker processes, started
+    once for the session (as the cluster executor starts its own: Dask does not reschedule a
+    job whose worker died, the executor's retries do)."""
+    dask = pytest.importorskip("dask")
+    distributed = pytest.importorskip("distributed")
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cluster = distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
+        )
+    try:
+        yield cluster.scheduler_address
+    finally:
+        cluster.close()

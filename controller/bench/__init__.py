@@ -14,8 +14,10 @@ BENCHMARKS = {
     "bus": "SDK sync write + sync read over the emulated bus against the wire-time bound",
     "stream": "closed-loop streaming of six servos over the emulator: driver vs plain SDK",
     "sim": "physics validation against real time and MuJoCo's loops; a check on 1 and 2 cores",
-    "ik": "IK solve rate and time per solve (TRAC-IK protocol) beside ikpy and mink",
+    "ik": "IK solve rate and time per solve (TRAC-IK protocol) beside ikpy, mink, RTB, TRAC-IK",
     "fuzz": "10^6 random and mutated packets through the emulator, status packets through the SDK",
+    "mocap": "skeleton forward kinematics, frames per second on the shared clip, beside pybvh",
+    "sweep": "a design sweep on local processes and a Dask cluster, 1 and 2 workers",
 }
 
 

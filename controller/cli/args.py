@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 from typing import Any
 
+from reachctl.controller.cluster.executor import EXECUTORS, Executor, make_executor
 from reachctl.controller.errors import InputError
 from reachctl.controller.pipeline.reach import PATHS
 
@@ -83,12 +85,12 @@ def add_motion_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def add_model_override(parser: argparse.ArgumentParser) -> None:
-    """--model PATH: the MJCF file (or bundled arm) to use instead of the configuration's."""
+    """--model PATH: the MJCF or URDF file (or bundled arm) used instead of the configuration's."""
     parser.add_argument(
         "--model",
         dest="config_model",
         metavar="PATH",
-        help="with --config: this MJCF file (or bundled arm) instead of the configuration's",
+        help="with --config: this MJCF or URDF file (or bundled arm) instead of the config's",
     )
 
 
@@ -110,3 +112,31 @@ def servo_option(entries: list[str] | None) -> tuple[str | None, dict[str, str]]
         else:
             joints[joint] = model
     return default, joints
+
+
+def add_executor(parser: argparse.ArgumentParser) -> None:
+    """--executor, --address and --jobs: where chunks of work run."""
+    parser.add_argument(
+        "--executor",
+        choices=EXECUTORS,
+        default="local",
+        help='local worker processes (default) or a Dask cluster (pip install "reachctl[cluster]")',
+    )
+    parser.add_argument(
+        "--address",
+        metavar="HOST:PORT",
+        help="with --executor dask: the scheduler of a running cluster (default: start a local"
+        " one of --jobs workers)",
+    )
+    parser.add_argument(
+        "--jobs",
+        "-j",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="workers (default: one per core)",
+    )
+
+
+def executor_from(args: argparse.Namespace) -> Executor:
+    """The executor that --executor, --address and --jobs name."""
+    return make_executor(args.executor, args.jobs, args.address)

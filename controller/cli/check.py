@@ -7,12 +7,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
 
-from reachctl.controller.cli.args import add_json, servo_option
+from reachctl.controller.cli.args import add_executor, add_json, executor_from, servo_option
 from reachctl.controller.cli.output import progress_bar
 from reachctl.controller.cli.suite_report import check_json, junit_xml, servos_line, summary_table
 from reachctl.controller.errors import InputError
@@ -24,17 +23,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser(
         "check",
         help="run a suite of reach tasks against an MJCF scene (for CI)",
-        description="Run the reach tasks of a TOML suite in parallel processes, print a summary"
+        description="Run the reach tasks of a TOML suite in parallel processes (or on a Dask"
+        " cluster), print a summary"
         " and exit non-zero when any task's outcome is not the expected one.",
     )
     parser.add_argument("suite", type=Path, help="a TOML task suite")
-    parser.add_argument(
-        "--jobs",
-        "-j",
-        type=int,
-        default=os.cpu_count() or 1,
-        help="worker processes (default: one per core)",
-    )
+    add_executor(parser)
     parser.add_argument("--junit", type=Path, metavar="FILE.xml", help="write JUnit XML here")
     add_json(parser)
     parser.add_argument(
@@ -54,17 +48,20 @@ def run(args: argparse.Namespace) -> int:
     if default is not None and joints:
         raise InputError("--servo: give one MODEL for every joint or JOINT=MODEL entries")
     suite = load_suite(args.suite, servo=joints or default)
+    executor = executor_from(args)
     started = time.perf_counter()
-    results = run_suite(suite, jobs=args.jobs, progress=progress_bar())
+    results = run_suite(suite, progress=progress_bar(), executor=executor)
     elapsed = time.perf_counter() - started
     if args.junit is not None:
         junit_xml(suite, results, elapsed).write(args.junit, encoding="utf-8", xml_declaration=True)
         print(f"wrote {args.junit}", file=sys.stderr)
     unexpected = [r for r in results if not r.matched]
     if args.json:
-        print(json.dumps(check_json(suite, results, elapsed, args.jobs)))
+        print(json.dumps(check_json(suite, results, elapsed, executor.workers, executor.name)))
     else:
         print(servos_line(suite))
         print(summary_table(suite, results))
-        print(f"{elapsed:.1f} s with {args.jobs} job{'s' if args.jobs > 1 else ''}")
+        where = "" if executor.name == "local" else f" on {executor.name}"
+        jobs = executor.workers
+        print(f"{elapsed:.1f} s with {jobs} job{'s' if jobs > 1 else ''}{where}")
     return 1 if unexpected else 0

@@ -14,7 +14,7 @@ from reachctl.controller.model.kinematics import forward
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     parser = sub.add_parser("fk", help="forward kinematics at given joint values")
-    parser.add_argument("model", help="a bundled arm name or an MJCF file")
+    parser.add_argument("model", help="a bundled arm name, an MJCF or a URDF file")
     parser.add_argument(
         "--q",
         type=float,

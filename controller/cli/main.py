@@ -8,22 +8,49 @@ from collections.abc import Sequence
 
 from reachctl.controller.cli import (
     bench,
+    calibrate,
     check,
     config,
     drive,
     fk,
+    follow,
+    grip,
     hold,
+    import_urdf,
+    mocap,
     models,
     reach,
     scan,
     sim_servo,
     solve,
+    sweep,
     torque,
+    workspace,
 )
 from reachctl.controller.errors import ReachctlError
 from reachctl.hw.driver.errors import DriverError
 
-COMMANDS = (models, fk, config, reach, solve, check, bench, sim_servo, scan, drive, hold, torque)
+COMMANDS = (
+    models,
+    fk,
+    config,
+    import_urdf,
+    reach,
+    solve,
+    check,
+    workspace,
+    sweep,
+    bench,
+    sim_servo,
+    scan,
+    calibrate,
+    drive,
+    follow,
+    hold,
+    torque,
+    grip,
+    mocap,
+)
 """Each module has ``add_parser(subparsers)``, which sets ``run``."""
 
 

@@ -41,7 +41,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         " joint limits and validate it in MuJoCo physics. Exit status 0 when it passes, 1 when"
         " the validation fails (reasons printed), 2 for bad input.",
     )
-    parser.add_argument("model", nargs="?", help="a bundled arm name or an MJCF file")
+    parser.add_argument("model", nargs="?", help="a bundled arm name, an MJCF or a URDF file")
     parser.add_argument("--config", type=Path, help="an arm configuration (TOML) instead")
     add_model_override(parser)
     add_motion_arguments(parser)

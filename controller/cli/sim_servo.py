@@ -7,12 +7,17 @@ from pathlib import Path
 
 from reachctl.controller.cli.args import add_model_override
 from reachctl.controller.config.load import load_config
+from reachctl.controller.config.schema import ArmConfig
 from reachctl.controller.errors import ConfigError, InputError
 from reachctl.controller.pipeline.bus import emulated_servos, shadowed
-from reachctl.controller.sim.twin import MujocoPlant
-from reachctl.hw.emulator.engine import default_plant
+from reachctl.controller.pipeline.emulated import emulated_arm
+from reachctl.controller.pipeline.grip import with_gripper
 from reachctl.hw.emulator.faults import FaultSpecError, parse_fault_spec
+from reachctl.hw.emulator.hand import load_tracks
+from reachctl.hw.emulator.mounting import load_mounts
+from reachctl.hw.emulator.plant import Plant
 from reachctl.hw.emulator.process import serve_until_signalled
+from reachctl.hw.emulator.servo_files import ServoFileError
 from reachctl.hw.emulator.servo_setup import ServoSetupError
 
 
@@ -36,9 +41,34 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="bytes take 10 bits each at the baud rate, replies wait Return Delay Time",
     )
     parser.add_argument(
+        "--object-width",
+        type=float,
+        metavar="M",
+        help="an object this wide (m) between the [gripper]'s jaws stops them",
+    )
+    parser.add_argument(
+        "--object-angle",
+        type=float,
+        metavar="RAD",
+        help="an object between the [gripper]'s jaws stops them at this servo angle (rad)",
+    )
+    parser.add_argument(
         "--physics",
         action="store_true",
         help="the servos move the arm's MuJoCo scene (sim.twin) instead of the kinematic plant",
+    )
+    parser.add_argument(
+        "--mount",
+        type=Path,
+        metavar="FILE",
+        help="servos mounted on their joints as this file says ([[servo]] id, zero, direction;"
+        " default: as the config says)",
+    )
+    parser.add_argument(
+        "--hand",
+        type=Path,
+        metavar="FILE",
+        help="a scripted hand moves the torque-off joints ([[servo]] id, moves = [[s, rad], ...])",
     )
     parser.set_defaults(run=run)
 
@@ -53,15 +83,27 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--faults: {exc}") from None
     servos = emulated_servos(config)  # the shadows too, as the configuration has them
     try:
-        joints = servos[: len(config.joints)]
-        plant = MujocoPlant(config) if args.physics else default_plant(joints)
-        serve_until_signalled(
+        plant = _arm(config, args)
+        servos, arm = with_gripper(
+            config,
             servos,
-            config.bus.baud,
-            faults=faults,
-            wire_timing=args.wire_timing,
-            plant=shadowed(config, plant),
+            shadowed(config, plant),
+            object_width=args.object_width,
+            object_angle=args.object_angle,
+        )
+        serve_until_signalled(
+            servos, config.bus.baud, faults=faults, wire_timing=args.wire_timing, plant=arm
         )
     except ServoSetupError as exc:
         raise ConfigError(config.path, "joints", str(exc)) from None
     return 0
+
+
+def _arm(config: ArmConfig, args: argparse.Namespace) -> Plant:
+    """The plant behind the joints' servos, mounted and handled as --mount and --hand say."""
+    try:
+        mounts = load_mounts(args.mount) if args.mount else {}
+        tracks = load_tracks(args.hand) if args.hand else {}
+    except ServoFileError as exc:
+        raise InputError(str(exc)) from None
+    return emulated_arm(config, physics=args.physics, mounts=mounts, tracks=tracks)

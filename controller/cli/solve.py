@@ -44,7 +44,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         " radians, quaternions w x y z. Exit status 0 when all converged, 1 when one did not,"
         " 2 for bad input.",
     )
-    parser.add_argument("model", help="a bundled arm name or an MJCF file")
+    parser.add_argument("model", help="a bundled arm name, an MJCF or a URDF file")
     group = parser.add_mutually_exclusive_group(required=True)
     add_target(group)
     group.add_argument("--targets", type=Path, metavar="FILE.csv", help="one target per row")

@@ -97,7 +97,7 @@ def junit_xml(suite: Suite, results: list[TaskResult], elapsed: float) -> ET.Ele
 
 
 def check_json(
-    suite: Suite, results: list[TaskResult], elapsed: float, jobs: int
+    suite: Suite, results: list[TaskResult], elapsed: float, jobs: int, executor: str = "local"
 ) -> dict[str, Any]:
     """The results as one JSON object: the counts, then each task with its report."""
     unexpected = [r for r in results if not r.matched]
@@ -110,6 +110,7 @@ def check_json(
         "unexpected": len(unexpected),
         "elapsed": elapsed,
         "jobs": jobs,
+        "executor": executor,
         "results": [
             {
                 "name": r.task.name,

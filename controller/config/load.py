@@ -6,9 +6,11 @@ radians, velocities in rad/s, accelerations in rad/s², servo positions in ticks
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 from reachctl.controller.bundled import bundled_models
+from reachctl.controller.config.gripper import read_gripper
 from reachctl.controller.config.schema import (
     ArmConfig,
     BusConfig,
@@ -168,22 +170,42 @@ def _resolve_model(path: Path, model: str) -> str:
         raise ConfigError(
             path,
             "arm.model",
-            f"{model!r} is neither a bundled arm nor an MJCF file: no file {candidate}"
+            f"{model!r} is neither a bundled arm nor an MJCF file nor a URDF: no file {candidate}"
             f" (bundled: {', '.join(bundled_models())}; paths are relative to this file;"
             " give the model where it is with --model PATH)",
         )
     return str(candidate)
 
 
+def _mesh_path(table: TomlTable) -> tuple[Path, ...]:
+    """``mesh_path``: a folder or a list of folders (relative to the file) searched for a
+    URDF's meshes after the URDF's own."""
+    value = table.get("mesh_path", (str, list), [])
+    folders = [value] if isinstance(value, str) else value
+    if not all(isinstance(f, str) for f in folders):
+        raise ConfigError(
+            table.path, table.key("mesh_path"), f"{value!r} must be a folder or a list of folders"
+        )
+    resolved = tuple(table.path.parent / f for f in folders)
+    missing = next((f for f in resolved if not f.is_dir()), None)
+    if missing is not None:
+        raise ConfigError(
+            table.path,
+            table.key("mesh_path"),
+            f"{missing}: no such folder (paths are relative to this file)",
+        )
+    return resolved
+
+
 def _override_model(path: Path, model: str | Path) -> str:
-    """``model`` given instead of the configuration's: a bundled arm or an MJCF file."""
+    """``model`` given instead of the configuration's: a bundled arm, an MJCF or URDF file."""
     if str(model) in bundled_models():
         return str(model)
     if not Path(model).is_file():
         raise ConfigError(
             path,
             "arm.model",
-            f"the model given instead ({model}) is neither a bundled arm nor an MJCF file",
+            f"the model given instead ({model}) is neither a bundled arm nor an MJCF or URDF file",
         )
     return str(model)
 
@@ -224,25 +246,33 @@ def _read_settings(top: TomlTable) -> tuple[BusConfig, SolverConfig, MotionConfi
     )
 
 
-def load_config(path: str | Path, model_path: str | Path | None = None) -> ArmConfig:
+def load_config(
+    path: str | Path,
+    model_path: str | Path | None = None,
+    mesh_path: Sequence[str | Path] = (),
+) -> ArmConfig:
     """Read and check an arm configuration; raises ConfigError for any mistake.
 
-    ``model_path`` (a bundled arm or an MJCF file) replaces the configuration's ``arm.model``.
+    ``model_path`` (a bundled arm, an MJCF or URDF file) replaces the configuration's
+    ``arm.model``; ``arm.mesh_path`` names folders for a URDF's meshes (model.urdf), searched
+    before the folders ``mesh_path``.
     """
     path = Path(path)
     top = read_toml(path)
-    top.check_keys(("arm", "bus", "joints", "solver", "motion", "safety"))
+    top.check_keys(("arm", "bus", "joints", "solver", "motion", "safety", "gripper"))
     arm_table = TomlTable(path, "arm", top.get("arm", dict))
-    arm_table.check_keys(("model", "ee", "base"))
+    arm_table.check_keys(("model", "ee", "base", "mesh_path"))
     given = arm_table.get("model", str)
     model = _resolve_model(path, given) if model_path is None else _override_model(path, model_path)
     ee = arm_table.get("ee", str, None)
     base = arm_table.get("base", str, None)
+    meshes = (*_mesh_path(arm_table), *map(Path, mesh_path))
     try:
-        arm = load_arm(model, ee=ee, base=base)
+        arm = load_arm(model, ee=ee, base=base, mesh_path=meshes)
     except ReachctlError as exc:
         raise ConfigError(path, "arm", str(exc)) from None
     joints = _read_joints(top, arm)
+    gripper = read_gripper(top, arm, {i for j in joints for i in (j.id, *j.shadows)})
     bus, solver, motion, safety = _read_settings(top)
     return ArmConfig(
         path=path,
@@ -254,5 +284,6 @@ def load_config(path: str | Path, model_path: str | Path | None = None) -> ArmCo
         solver=solver,
         motion=motion,
         safety=safety,
+        gripper=gripper,
         arm=arm,
     )

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from reachctl.controller.config.gripper import GripperConfig
 from reachctl.controller.model.arm import Arm
 from reachctl.controller.motion.limits import JointLimits
 from reachctl.hw.dynamixel.servos import SERVOS, ServoSpec
@@ -93,6 +94,8 @@ class ArmConfig:
     motion: MotionConfig
     safety: SafetyConfig
     arm: Arm = field(repr=False, compare=False)
+    gripper: GripperConfig | None = None
+    """The ``[gripper]`` table, if any (controller.config.gripper)."""
 
     @property
     def lower(self) -> np.ndarray:

@@ -2,9 +2,11 @@
 
 Methods: "analytic" (closed-form planar 2/3-link, with link reduction and a base yaw), "ccd",
 "fabrik", "dls" (damped least squares with restarts) and "auto". World frame, metres, radians,
-quaternions (w, x, y, z).
+quaternions (w, x, y, z). The iterative methods and solve_batch run compiled kernels
+(``ik.kernel``, numba) on each arm's packed chain (``ik.packed``); they are loaded on the first
+solve, so that importing this package does not load numba.
 
-Imports: ``controller.model`` and ``controller.errors`` only.
+Imports: numba (in ``ik.kernel``), ``controller.model`` and ``controller.errors`` only.
 """
 
 from reachctl.controller.ik.batch import BatchResult, solve_batch

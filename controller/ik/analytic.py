@@ -20,13 +20,14 @@ import math
 import time
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
-from reachctl.controller.ik.chain import chain_model, per_arm
+from reachctl.controller.ik.memo import per_arm
 from reachctl.controller.ik.target import Budget, IKResult, MethodNotApplicable, Status, Target
 from reachctl.controller.model.arm import Arm
 from reachctl.controller.model.kinematics import forward
-from reachctl.controller.model.rotations import rotate_about_axis
+from reachctl.controller.model.rotations import rotate_about_axis, rotation_angle
 
 _PARALLEL = 1.0 - 1e-9
 _TINY = 1e-12
@@ -295,6 +296,33 @@ def _candidates(
     return values, exact.reshape(-1), rank.reshape(-1)
 
 
+def _new_data(arm: Arm) -> mujoco.MjData:
+    data = mujoco.MjData(arm.model)
+    data.qpos[:] = arm.home_qpos
+    return data
+
+
+_data = per_arm(_new_data)
+"""``_data(arm)``: an MjData of the arm's own model, joints off the chain at home (not thread
+safe)."""
+
+
+def _errors(arm: Arm, q: np.ndarray, target: Target) -> tuple[float, float]:
+    """(position error m, orientation error rad, 0 without one) of ``q`` for ``target``, by
+    mj_kinematics of the arm's own model."""
+    data = _data(arm)
+    data.qpos[arm.qpos_adr] = q
+    mujoco.mj_kinematics(arm.model, data)
+    if arm.ee_kind == "site":
+        pos, mat = data.site_xpos[arm.ee_id], data.site_xmat[arm.ee_id]
+    else:
+        pos, mat = data.xpos[arm.ee_id], data.xmat[arm.ee_id]
+    pos_err = math.dist(pos.tolist(), target.pos.tolist())
+    if target.rot is None:
+        return pos_err, 0.0
+    return pos_err, float(rotation_angle(mat.reshape(3, 3), target.rot))
+
+
 def solve_analytic(
     arm: Arm,
     target: Target,
@@ -304,6 +332,7 @@ def solve_analytic(
     """The closed-form solution closest to ``q0``; ``solutions`` holds every exact one found
     within the limits (both elbows, both yaws, for the preferred wrist point)."""
     start = time.perf_counter()
+    q0 = arm.clip(q0)
     p = planar_structure(arm)
     values, exact, rank = _candidates(p, arm, target, q0, scan=False)
     wrapped, inside = _wrap(values, q0, arm)
@@ -313,14 +342,13 @@ def solve_analytic(
         values, exact, rank = _candidates(p, arm, target, q0, scan=True)
         wrapped, inside = _wrap(values, q0, arm)
         good = exact & inside
-    ch = chain_model(arm)
     solutions: list[np.ndarray] = []
     if good.any():
         best_rank = rank[good].min()
         pool = np.flatnonzero(good & (rank <= best_rank + 1e-12))
         solutions = [wrapped[i].copy() for i in pool]
         if target.quat is not None:
-            rot_ok = [ch.errors(q, target)[1] <= budget.rot_tol for q in solutions]
+            rot_ok = [_errors(arm, q, target)[1] <= budget.rot_tol for q in solutions]
             if any(rot_ok):
                 pool = pool[np.array(rot_ok)]
         choice = pool[np.argmin(np.linalg.norm(wrapped[pool] - q0, axis=1))]
@@ -329,9 +357,9 @@ def solve_analytic(
         # No exact solution within the limits: the pose closest to the target, clipped.
         clipped = np.clip(wrapped, arm.lower, arm.upper)
         preferred = clipped[rank <= 1e-12]
-        errors = [ch.errors(c, target) for c in preferred]
+        errors = [_errors(arm, c, target) for c in preferred]
         q = preferred[int(np.argmin([e[0] + e[1] for e in errors]))]
-    pos_err, rot_err = ch.errors(q, target)
+    pos_err, rot_err = _errors(arm, q, target)
     if pos_err <= budget.pos_tol and (target.quat is None or rot_err <= budget.rot_tol):
         status = Status.CONVERGED
     else:

@@ -3,28 +3,24 @@
 Each step minimises |e + J dq|² + λ|dq|² within the joint limits, where e stacks the position
 error (m) and the orientation error (the rotation vector from the target to the end effector,
 rad); acceptance, λ's rule (Nielsen's), the step cap and the stall and convergence tests are
-the LM core that solve_batch shares (:mod:`ik.lm`). A descent (:mod:`ik.descent`, on a chain
-model placed in the target's frame, about ten microseconds a step) keeps every joint within
-its limits, except a joint whose range is a full turn: it is left free and wrapped into its
-range at the end (a pose whose wrap changed it is checked again). A redundant chain is pulled
-towards ``q0`` in the damped null space of J. Before the first descent the first joint turns
-to face the target (one CCD step). A descent that stalls restarts, until the tolerance, the
-iteration limit or the time limit: first from the configurations of the arm's restart atlas
-(:mod:`ik.atlas`) whose end-effector poses lie nearest the target, nearest first; then from
-configurations drawn uniformly within the limits (seeded, so results are reproducible).
+the LM core (:mod:`ik.lm`), which solve_batch shares. The whole solve runs in one compiled
+kernel (:mod:`ik.kernel.dls`) on the arm's packed chain (:mod:`ik.packed`): descents with the
+box-constrained step, the first joint turned to face the target, the null-space pull of a
+redundant chain towards ``q0``, full-turn joints wrapped into their ranges, and restarts of a
+stalled descent from the arm's restart atlas (:mod:`ik.atlas`), nearest first, then uniform
+draws (seeded, so results repeat).
 """
 
 from __future__ import annotations
 
-import math
 from time import perf_counter
 
 import numpy as np
 
-from reachctl.controller.ik.atlas import Restarts, atlas
-from reachctl.controller.ik.descent import FACE_TARGET, Solve, descend, errors, work
-from reachctl.controller.ik.target import Budget, IKResult, Status, Target
-from reachctl.controller.ik.wrap import wrap_into_limits, wrapping
+from reachctl.controller.ik import packed as pk
+from reachctl.controller.ik.kernel.dls import solve
+from reachctl.controller.ik.lm import LAMBDA_START
+from reachctl.controller.ik.target import STATUSES, Budget, IKResult, Target
 from reachctl.controller.model.arm import Arm
 
 MAX_ITER = 5000
@@ -36,28 +32,24 @@ NULL_GAIN = 0.2
 down by min(1, |e|) near the solution)."""
 ATLAS_RESTARTS = 32
 """Restarts taken from the atlas (its entries nearest the target) before uniform draws."""
+FACE_TARGET = 0.3
+"""Before the first descent the first joint turns to face the target (one CCD step) if that
+turn exceeds this (rad); 0 disables it."""
+HISTORY_CAP = 1_000_000
+"""Most errors a recorded history keeps."""
 
 
 def prepare(arm: Arm) -> None:
-    """Allocate the arm's buffers and restart atlas now rather than in its first solve."""
-    work(arm)
-    atlas(arm)
-    wrapping(arm)
+    """Pack the arm's chain (and build its restart atlas) now rather than in its first solve."""
+    pk.packed(arm)
 
 
-def _outside(q: np.ndarray, s: Solve) -> bool:
-    """Whether a joint that wraps has left its range."""
-    values = q.tolist()
-    return any(not lo <= values[i] <= hi for i, lo, hi in s.w.wraps)
-
-
-def _wrapped(s: Solve, q: np.ndarray) -> tuple[np.ndarray, float, bool, float, float]:
-    """``q`` with its wrapping joints brought into their ranges: (q, |e|², converged, squared
-    position and orientation errors). A 2π shift keeps the pose; a joint taken to the end of a
-    range short of 2π may not: the pose there is what counts."""
-    q = wrap_into_limits(s.arm, q, wrapping(s.arm))
-    err, pos2, rot2 = errors(s.w, q, s.full)
-    return q, err, s.tol.met(pos2, rot2), pos2, rot2
+def fill(par: np.ndarray, budget: Budget, full: bool, null_gain: float = NULL_GAIN) -> None:
+    """Write a dls solve's settings into ``par`` (the entries before :data:`ik.packed.TARGET`)."""
+    pos_tol, rot_tol, max_iter, time_limit, seed, unreachable, _ = budget
+    par[: pk.TARGET] = (pos_tol, rot_tol, time_limit, max_iter, seed, unreachable, full,
+                        null_gain, DESCENT_STEPS, LAMBDA_START, ATLAS_RESTARTS, FACE_TARGET,
+                        0.0, 0.0, 0.0, 0.0, 0.0)  # fmt: skip
 
 
 def solve_dls(
@@ -71,44 +63,25 @@ def solve_dls(
     """Solve by damped least squares from ``q0`` (within the limits), restarting until solved or
     out of budget. With ``budget.unreachable`` (the target is known to be out of reach) one
     descent is run, without stall tests, and its closest pose returned with status UNREACHABLE."""
+    p = pk.packed(arm)
+    full = target.quat is not None
+    settings = (budget, full, null_gain)
+    if p.settings[0] != settings:  # the same as the last solve's, as a control loop asks
+        fill(p.params, budget, full, null_gain)
+        p.settings[0] = settings
+    hist = np.zeros(min(2 * budget.max_iter + 2, HISTORY_CAP)) if budget.record else p.history
+    pk.place(p.params, target.pos, target.quat, q0)
     start = perf_counter()
-    tol, deadline = (budget.pos_tol, budget.rot_tol), start + budget.time_limit
-    s = Solve.start(arm, target, q0, tol, null_gain, deadline, budget.record)
-    restarts: Restarts | None = None
-    seed_q = q0
-    best_q, best_err, pos_err, rot_err = q0.copy(), math.inf, math.inf, math.inf
-    steps_total = 0
-    while True:
-        left = budget.max_iter - steps_total
-        q, err, converged, steps, pos2, rot2 = descend(
-            s,
-            seed_q,
-            left if budget.unreachable else min(DESCENT_STEPS, left),
-            not budget.unreachable,
-            FACE_TARGET > 0 and steps_total == 0,
-        )
-        steps_total += steps
-        if s.w.wraps and _outside(q, s):
-            q, err, converged, pos2, rot2 = _wrapped(s, q)
-        if err < best_err:
-            best_q, best_err = q.copy(), err
-            pos_err, rot_err = math.sqrt(pos2), math.sqrt(rot2)
-        spent = steps_total >= budget.max_iter or perf_counter() > s.deadline
-        if converged or budget.unreachable or spent:
-            break
-        if restarts is None:
-            restarts = Restarts(arm, target, ATLAS_RESTARTS, budget.seed)
-        seed_q = restarts.next()
-    # A step to a joint's limit can end one rounding error beyond it.
-    np.maximum(best_q, arm.lower, out=best_q)
-    np.minimum(best_q, arm.upper, out=best_q)
-    return IKResult(
-        q=best_q,
-        status=Status.of(converged, budget.unreachable, steps_total >= budget.max_iter),
-        iterations=steps_total,
-        pos_err=pos_err,
-        rot_err=rot_err,
-        time=perf_counter() - start,
-        method="dls",
-        history=tuple(s.history) if s.history is not None else (),
+    solve(p.frames, p.joints, p.atlas, p.work, p.params, p.out, hist)
+    elapsed = perf_counter() - start
+    n = p.dof
+    status, iterations, pos_err, rot_err, recorded = p.out.tolist()[n:]
+    return IKResult.made(
+        p.out[:n].copy(),
+        STATUSES[int(status)],
+        int(iterations),
+        (pos_err, rot_err),
+        elapsed,
+        "dls",
+        tuple(hist[: int(recorded)].tolist()) if budget.record else (),
     )

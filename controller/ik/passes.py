@@ -1,30 +1,28 @@
 """The run of passes that CCD and FABRIK share: extrapolation, the best pass, restarts on a stall.
 
-Each method moves the whole chain once per pass. The run evaluates the configuration after
-each pass (MuJoCo FK on the arm's chain model), extrapolates the passes (:mod:`ik.extrapolate`),
-keeps the best configuration, and ends within tolerance, at the pass limit or at the deadline.
-A run whose error has not dropped below a ratio of its value STALL_PASSES passes before has
-stalled and restarts (:class:`ik.atlas.Restarts`), unless the target is known to be out of
-reach: then the closest pose is wanted.
+Each method moves the whole chain once per pass. The run (compiled, :mod:`ik.kernel.passes`)
+evaluates the configuration after each pass, extrapolates the passes (a pass that lowered the
+error is repeated ``boost`` times as far, ``boost`` doubling while that helps), keeps the best
+configuration, and ends within tolerance, at the pass limit or at the deadline. A run whose
+error has not dropped below a ratio of its value STALL_PASSES passes before has stalled and
+restarts (from the restart atlas's entries nearest the target, then uniform draws, seeded),
+unless the target is known to be out of reach: then the closest pose is wanted.
 """
 
 from __future__ import annotations
 
-import math
-import time
-from collections.abc import Callable
+from time import perf_counter
 from typing import NamedTuple
 
 import numpy as np
 
-from reachctl.controller.ik.atlas import Restarts
-from reachctl.controller.ik.chain import ChainModel
-from reachctl.controller.ik.extrapolate import Extrapolation
-from reachctl.controller.ik.target import IKResult, Status, Target
+from reachctl.controller.ik import packed as pk
+from reachctl.controller.ik.dls import HISTORY_CAP
+from reachctl.controller.ik.kernel.passes import CCD, FABRIK, solve_passes
+from reachctl.controller.ik.target import STATUSES, Budget, IKResult, Target
 from reachctl.controller.model.arm import Arm
 
-STALL_PASSES = 10
-"""Passes over which a run must lower its error (by the method's ratio) not to restart."""
+METHOD_CODES = {"ccd": CCD, "fabrik": FABRIK}
 
 
 class Stall(NamedTuple):
@@ -37,80 +35,42 @@ class Stall(NamedTuple):
     """0: no patience (a zero error has converged)."""
     patient_ratio: float = 1.0
 
-    def stalled(self, err: float, window_err: float) -> bool:
-        ratio = self.ratio if err > self.patient_error else self.patient_ratio
-        return err > ratio * window_err
 
-
-class Passes(NamedTuple):
-    """How a run of passes ended."""
-
-    best_q: np.ndarray
-    """The configuration of the smallest error seen."""
-    passes: int
-    converged: bool
-    history: list[float]
-    """The error sqrt(pos_err² + rot_err²) after each pass, when recorded."""
-
-    def result(
-        self, ch: ChainModel, target: Target, far: bool, max_iter: int, start: float, method: str
-    ) -> IKResult:
-        """The IKResult of the run of ``method`` begun at ``start`` (perf_counter), its errors by
-        the chain model; ``far``: the target is known to be out of reach."""
-        pos_err, rot_err = ch.errors(self.best_q, target)
-        return IKResult(
-            q=self.best_q,
-            status=Status.of(self.converged, far, self.passes >= max_iter),
-            iterations=self.passes,
-            pos_err=pos_err,
-            rot_err=rot_err,
-            time=time.perf_counter() - start,
-            method=method,
-            history=tuple(self.history),
-        )
-
-
-def run_passes(
+def run(
     arm: Arm,
-    ch: ChainModel,
     target: Target,
-    q: np.ndarray,
-    one_pass: Callable[[np.ndarray], np.ndarray],
+    q0: np.ndarray,
+    budget: Budget,
+    method: str,
     stall: Stall,
-    restarts: Restarts | None,
-    tol: tuple[float, float],
-    max_iter: int,
-    deadline: float,
-    record: bool,
-) -> Passes:
-    """Passes ``one_pass`` (the configuration after one pass from ``q``, the chain model at
-    ``q`` on entry) from ``q`` until within ``tol`` (m, rad), ``max_iter`` passes or the
-    ``deadline`` (perf_counter), restarting a stalled run from ``restarts`` (None: never)."""
-    pos_tol, rot_tol = tol
-    boost = Extrapolation(arm, ch, target)
-    history: list[float] = []
-    best_q, best_err = q.copy(), math.inf
-    passes = 0
-    window_err, window_end = math.inf, STALL_PASSES
-    while True:
-        pos_err, rot_err = ch.errors(q, target)
-        q, pos_err, rot_err = boost.apply(q, pos_err, rot_err)
-        err = math.hypot(pos_err, rot_err)
-        if record:
-            history.append(err)
-        if err < best_err:
-            best_q, best_err = q.copy(), err
-        if pos_err <= pos_tol and rot_err <= rot_tol:
-            return Passes(best_q, passes, True, history)
-        if passes >= max_iter or time.perf_counter() > deadline:
-            return Passes(best_q, passes, False, history)
-        if passes >= window_end:
-            if restarts is not None and stall.stalled(err, window_err):
-                q = restarts.next()
-                boost.forget()
-                window_err, window_end = math.inf, passes + STALL_PASSES
-                continue
-            window_err, window_end = err, passes + STALL_PASSES
-        boost.mark(q, err)
-        q = one_pass(q)
-        passes += 1
+    *,
+    atlas_restarts: int,
+    weight: float = 0.0,
+    end_weight: float = 0.0,
+) -> IKResult:
+    """Passes of ``method`` ("ccd" or "fabrik") from ``q0`` until within tolerance, restarting
+    a stalled run (first from ``atlas_restarts`` atlas entries); ``weight`` (m²) weighs CCD's
+    orientation terms, ``end_weight`` the end effector in FABRIK's fits."""
+    p = pk.packed(arm)
+    full = target.quat is not None
+    par = p.params
+    pos_tol, rot_tol, max_iter, time_limit, seed, unreachable, _ = budget
+    p.settings[0] = None
+    par[: pk.TARGET] = (pos_tol, rot_tol, time_limit, max_iter, seed, unreachable, full,
+                        0.0, 0.0, 0.0, atlas_restarts, 0.0, weight, end_weight, *stall)  # fmt: skip
+    hist = np.zeros(min(2 * budget.max_iter + 2, HISTORY_CAP)) if budget.record else p.history
+    pk.place(par, target.pos, target.quat, q0)  # the kernel clips the start
+    start = perf_counter()
+    solve_passes(p.frames, p.joints, p.atlas, p.work, par, p.out, hist, METHOD_CODES[method])
+    elapsed = perf_counter() - start
+    n = p.dof
+    status, iterations, pos_err, rot_err, recorded = p.out.tolist()[n:]
+    return IKResult.made(
+        p.out[:n].copy(),
+        STATUSES[int(status)],
+        int(iterations),
+        (pos_err, rot_err),
+        elapsed,
+        method,
+        tuple(hist[: int(recorded)].tolist()) if budget.record else (),
+    )

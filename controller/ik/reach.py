@@ -15,7 +15,7 @@ from functools import cached_property
 
 import numpy as np
 
-from reachctl.controller.ik.chain import per_arm
+from reachctl.controller.ik.memo import per_arm
 from reachctl.controller.ik.target import Target
 from reachctl.controller.model.arm import Arm
 from reachctl.controller.model.kinematics import forward

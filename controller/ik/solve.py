@@ -8,20 +8,33 @@ from collections.abc import Callable
 import numpy as np
 
 from reachctl.controller.errors import InputError
-from reachctl.controller.ik import analytic, ccd, dls, fabrik
-from reachctl.controller.ik.chain import chain_model, per_arm
+from reachctl.controller.ik import analytic
+from reachctl.controller.ik.memo import per_arm
+from reachctl.controller.ik.packed import packed
 from reachctl.controller.ik.reach import reach
 from reachctl.controller.ik.target import Budget, IKResult, Target
 from reachctl.controller.model.arm import Arm
 
 METHODS = ("analytic", "ccd", "fabrik", "dls", "auto")
 
-_SOLVERS: dict[str, tuple[Callable[..., IKResult], int]] = {
-    "analytic": (analytic.solve_analytic, 1),
-    "ccd": (ccd.solve_ccd, ccd.MAX_ITER),
-    "fabrik": (fabrik.solve_fabrik, fabrik.MAX_ITER),
-    "dls": (dls.solve_dls, dls.MAX_ITER),
-}
+_SOLVERS: dict[str, tuple[Callable[..., IKResult], int]] = {}
+"""name: (solver, its default iteration cap), filled on the first solve (:func:`_solvers`)."""
+
+
+def _solvers() -> dict[str, tuple[Callable[..., IKResult], int]]:
+    """The solvers by name. The iterative ones run compiled kernels, which numba loads (or
+    compiles, the first time) on import: they are imported here, on the first solve, so that
+    commands that do not solve never load them."""
+    if not _SOLVERS:
+        from reachctl.controller.ik import ccd, dls, fabrik
+
+        _SOLVERS.update(
+            analytic=(analytic.solve_analytic, 1),
+            ccd=(ccd.solve_ccd, ccd.MAX_ITER),
+            fabrik=(fabrik.solve_fabrik, fabrik.MAX_ITER),
+            dls=(dls.solve_dls, dls.MAX_ITER),
+        )
+    return _SOLVERS
 
 
 def _mid(arm: Arm) -> np.ndarray:
@@ -34,11 +47,12 @@ _mid_range = per_arm(_mid)
 
 
 def prepare(arm: Arm) -> None:
-    """Build the per-arm caches the solvers use (chain model, buffers, bounds), so that the
-    first solve's time is that of the solve alone."""
-    chain_model(arm)
+    """Load the compiled solvers and build the per-arm caches they use (the packed chain, its
+    buffers and atlas, the reach bounds), so that the first solve's time is that of the solve
+    alone."""
+    _solvers()
     reach(arm).plane_reference  # noqa: B018 - a cached property, computed here
-    dls.prepare(arm)
+    packed(arm)
 
 
 def check_method(arm: Arm, method: str) -> None:
@@ -48,10 +62,14 @@ def check_method(arm: Arm, method: str) -> None:
     if method == "analytic":
         analytic.planar_structure(arm)
     elif method == "fabrik":
-        fabrik.check_arm(arm)
+        from reachctl.controller.ik.fabrik import check_arm  # with the kernels: see _solvers
+
+        check_arm(arm)
 
 
 def _tolerance(value: float, what: str) -> float:
+    if type(value) is float and 0.0 < value < math.inf:
+        return value
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
         raise InputError(f"{what} must be a positive number, got {value!r}")
     return float(value)
@@ -84,7 +102,7 @@ def solve(
     not converging is a status, never an exception.
     """
     tgt = Target.coerce(target)
-    start = _mid_range(arm) if q0 is None else arm.clip(arm.check_q(q0))
+    start = _mid_range(arm) if q0 is None else arm.check_q(q0)  # each solver clips it
     check_method(arm, method)
     pos_tol = _tolerance(pos_tol, "pos_tol")
     rot_tol = _tolerance(rot_tol, "rot_tol")
@@ -97,8 +115,9 @@ def solve(
         methods: tuple[str, ...] = (method,)
     else:
         methods = ("analytic", "dls") if analytic.applies(arm) else ("dls",)
+    solvers = _SOLVERS or _solvers()
     for name in methods:  # "auto": analytic where it applies and converges, else dls
-        solver, default_iter = _SOLVERS[name]
+        solver, default_iter = solvers[name]
         budget = Budget(
             pos_tol,
             rot_tol,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -58,8 +59,7 @@ def _vector(value: object, size: int, what: str) -> np.ndarray:
     return arr
 
 
-@dataclass(frozen=True)
-class Budget:
+class Budget(NamedTuple):
     """What one solve may spend and must meet: ``pos_tol`` m and ``rot_tol`` rad, at most
     ``max_iter`` iterations (steps or passes) and ``time_limit`` s, restarts drawn from ``seed``;
     ``unreachable`` when the target is known to be out of reach (return the closest pose);
@@ -147,3 +147,18 @@ class IKResult:
     @property
     def converged(self) -> bool:
         return self.status is Status.CONVERGED
+
+    @classmethod
+    def made(
+        cls, q: np.ndarray, status: Status, iterations: int, errors: tuple[float, float],
+        time: float, method: str, history: tuple[float, ...] = (),
+    ) -> IKResult:  # fmt: skip
+        """The same value as the constructor's (``errors``: position m, orientation rad), made
+        without its per-field frozen assignments: the compiled solvers' results, where those
+        cost as much as a solve seeded at its answer."""
+        result = object.__new__(cls)
+        result.__dict__.update(
+            q=q, status=status, iterations=iterations, pos_err=errors[0], rot_err=errors[1],
+            time=time, method=method, history=history, solutions=(),
+        )  # fmt: skip
+        return result

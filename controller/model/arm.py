@@ -11,6 +11,7 @@ defaults, childclass inheritance and the default axis are exactly MuJoCo's.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -20,6 +21,7 @@ import numpy as np
 from reachctl.controller.bundled import bundled_models
 from reachctl.controller.errors import InputError, ModelError
 from reachctl.controller.model.rotations import matrix_from_quat, skew_from_vector
+from reachctl.controller.model.urdf import compile_urdf, is_urdf
 
 HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
 SLIDE = int(mujoco.mjtJoint.mjJNT_SLIDE)
@@ -76,7 +78,9 @@ class Arm:
     q_ref: np.ndarray = field(repr=False)
     """(dof,): MuJoCo's qpos0 of each joint; the joint's motion is q - q_ref."""
     source: Path | None = None
-    """The MJCF file the arm was loaded from, if any."""
+    """The MJCF or URDF file the arm was loaded from, if any."""
+    mesh_path: tuple[Path, ...] = ()
+    """Folders searched for a URDF's meshes after the URDF's own (model.urdf)."""
     memo: dict[object, object] = field(default_factory=dict, init=False, repr=False)
     """Values derived from the arm once and kept with it (the IK solvers' caches); a copy or an
     unpickled arm starts with none, since they hold views into MuJoCo data of their own."""
@@ -149,20 +153,25 @@ class Arm:
         return full
 
 
-def load_model(source: str | Path) -> tuple[mujoco.MjModel, Path]:
-    """Compile an MJCF file, or a bundled arm's scene, given its name or path."""
+def load_model(
+    source: str | Path, mesh_path: Sequence[str | Path] = ()
+) -> tuple[mujoco.MjModel, Path]:
+    """Compile an MJCF or URDF file (``mesh_path``: folders for a URDF's meshes, see
+    model.urdf), or a bundled arm's scene, given its name or path."""
     bundled = bundled_models()
     if isinstance(source, str) and source in bundled:
         path = bundled[source]
     else:
         path = Path(source)
         if not path.is_file():
-            if path.suffix.lower() != ".xml" and len(path.parts) == 1:
+            if path.suffix.lower() not in (".xml", ".urdf") and len(path.parts) == 1:
                 raise ModelError(
                     f"unknown model {str(source)!r} (bundled: {', '.join(bundled) or 'none'};"
-                    " or give the path of an MJCF file)"
+                    " or give the path of an MJCF or URDF file)"
                 )
-            raise ModelError(f"{path}: no such MJCF file")
+            raise ModelError(f"{path}: no such {'URDF' if is_urdf(path) else 'MJCF'} file")
+    if is_urdf(path):
+        return compile_urdf(path, mesh_path), path
     try:
         return mujoco.MjModel.from_xml_path(str(path)), path
     except ValueError as exc:
@@ -304,6 +313,7 @@ def build_arm(
     base: str | None = None,
     name: str | None = None,
     source: Path | None = None,
+    mesh_path: Sequence[str | Path] = (),
 ) -> Arm:
     """The chain of ``model`` from ``base`` (a body, default the world) to ``ee``."""
     ee_name, ee_kind, ee_id = _find_ee(model, ee)
@@ -353,23 +363,29 @@ def build_arm(
         identity_rot=np.array([np.array_equal(r, np.eye(3)) for r in chain.fixed_rot]),
         q_ref=model.qpos0[qpos_adr].copy(),
         source=source,
+        mesh_path=tuple(Path(p) for p in mesh_path),
     )
     _readonly(arm)
     return arm
 
 
 def load_arm(
-    source: str | Path | mujoco.MjModel, ee: str | None = None, base: str | None = None
+    source: str | Path | mujoco.MjModel,
+    ee: str | None = None,
+    base: str | None = None,
+    mesh_path: Sequence[str | Path] = (),
 ) -> Arm:
-    """An arm from a bundled name (``"desk4"``), an MJCF path or a compiled ``MjModel``.
+    """An arm from a bundled name (``"desk4"``), an MJCF or URDF path or a compiled
+    ``MjModel``.
 
     ``ee`` names a site or a body (default: the site ``ee``, else the model's only site);
-    ``base`` names the body the chain starts from (default: the world).
+    ``base`` names the body the chain starts from (default: the world); ``mesh_path`` the
+    folders a URDF's meshes are looked for in after its own (model.urdf).
     """
     if isinstance(source, mujoco.MjModel):
         return build_arm(source, ee=ee, base=base)
     if not isinstance(source, (str, Path)):
         raise InputError(f"an arm comes from a name, a path or an MjModel, not {type(source)}")
-    model, path = load_model(source)
+    model, path = load_model(source, mesh_path)
     name = str(source) if isinstance(source, str) and source in bundled_models() else None
-    return build_arm(model, ee=ee, base=base, name=name, source=path)
+    return build_arm(model, ee=ee, base=base, name=name, source=path, mesh_path=mesh_path)

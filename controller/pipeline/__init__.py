@@ -2,7 +2,12 @@
 then solve, plan and validate, ending in an outcome that also says what to stream (``reach``)
 and, for a failed one, what would pass (``suggest``); the end-effector error of the joints where
 a stream left them (``ee_error``) and the gate that compares it with the validation's
-(``gate``); the servo bus of a configuration, with its gravity feed-forward (``bus``).
+(``gate``); the servo bus of a configuration, with its gravity feed-forward (``bus``); the gripper
+(``grip``); a captured End Site path followed by an arm (``follow``: mapped into its workspace
+by ``path_fit``, pictured by ``follow_plot``); calibration by hand on the bus (``calibrate``)
+and its results and checks in radians (``calibration``); the plant behind emulated servos,
+mounted and moved by a hand (``emulated``).
 
-Imports: ``controller.sim``, ``controller.motion`` and below; ``hw.driver`` (``bus`` only).
+Imports: ``controller.sim``, ``controller.motion``, ``controller.mocap`` and below;
+``hw.driver`` (``bus``, ``calibrate``, ``calibration``); ``hw.emulator`` (``bus``, ``emulated``).
 """

@@ -1,8 +1,9 @@
 """The servo model: each chain joint's Dynamixel servos as one MuJoCo position actuator.
 
-``fit_servos(arm, servos)`` recompiles the arm's MJCF (through mujoco.MjSpec) with the scene's
-own actuators on chain joints replaced, and added where the model has none (a URDF), by
-position actuators with the servos' figures (hw.dynamixel.servos, e-manual values):
+``fit_servos(arm, servos)`` recompiles the arm's MJCF or URDF (through mujoco.MjSpec; a URDF
+gets the bundled arms' floor and light, sim.scene) with the scene's own actuators on chain
+joints replaced, and added where the model has none (a URDF), by position actuators with the
+servos' figures (hw.dynamixel.servos, e-manual values):
 
 * stiffness kp = stall torque × (Position P Gain / 128) / full PWM per radian of error (the
   firmware's PWM = KPP/128 × error in pulses; full PWM gives the stall torque), N·m/rad;
@@ -32,7 +33,9 @@ import numpy as np
 from reachctl.controller.config.schema import ArmConfig
 from reachctl.controller.errors import InputError, ModelError
 from reachctl.controller.model.arm import Arm, build_arm
+from reachctl.controller.model.urdf import source_spec
 from reachctl.controller.motion.limits import DEFAULT_SERVO
+from reachctl.controller.sim.scene import add_scene, needs_scene
 from reachctl.hw.dynamixel.servos import ServoSpec, UnknownServoError, servo_spec
 from reachctl.hw.dynamixel.units import FULL_PWM
 
@@ -166,25 +169,37 @@ def fit_servos(arm: Arm, servos: Sequence[JointServo]) -> ServoFit:
     fit = arm.memo.get(key)
     if isinstance(fit, ServoFit):
         return fit
-    if arm.source is None:
-        raise ModelError(
-            f"{arm.name}: the servos' actuators are compiled from the arm's MJCF file, and this"
-            " arm was built from a compiled model (load it from its file)"
-        )
-    spec = mujoco.MjSpec.from_file(str(arm.source))
-    replaced = _drop_chain_actuators(spec, arm)
-    added = tuple(n for n in arm.joint_names if n not in {j for _, j in replaced})
-    for k, (name, servo) in enumerate(zip(arm.joint_names, servos)):
-        _fit_joint(spec, arm, k, name, servo)
+    spec, note = fitted_spec(arm, servos)
     try:
         model = spec.compile()
     except ValueError as exc:
         raise ModelError(f"{arm.source}: with the servo actuators: {exc}") from None
     base = arm.base if arm.base_id else None
-    fitted = build_arm(model, ee=arm.ee, base=base, name=arm.name, source=arm.source)
-    fit = ServoFit(fitted, servos, servo_note(servos, (a for a, _ in replaced), added))
+    fitted = build_arm(
+        model, ee=arm.ee, base=base, name=arm.name, source=arm.source, mesh_path=arm.mesh_path
+    )
+    fit = ServoFit(fitted, servos, note)
     arm.memo[key] = fitted.memo[key] = fit
     return fit
+
+
+def fitted_spec(arm: Arm, servos: Sequence[JointServo]) -> tuple[mujoco.MjSpec, ServoNote]:
+    """The MjSpec of ``arm``'s model file with ``servos`` as its chain's actuators and, for a
+    model without a scene of its own (a URDF), the bundled arms' floor and light (sim.scene);
+    what changed."""
+    if arm.source is None:
+        raise ModelError(
+            f"{arm.name}: the servos' actuators are compiled from the arm's MJCF file, and this"
+            " arm was built from a compiled model (load it from its file)"
+        )
+    spec = source_spec(arm.source, arm.mesh_path)
+    if needs_scene(arm):
+        add_scene(spec)
+    replaced = _drop_chain_actuators(spec, arm)
+    added = tuple(n for n in arm.joint_names if n not in {j for _, j in replaced})
+    for k, (name, servo) in enumerate(zip(arm.joint_names, servos)):
+        _fit_joint(spec, arm, k, name, servo)
+    return spec, servo_note(servos, (a for a, _ in replaced), added)
 
 
 def _drop_chain_actuators(spec: mujoco.MjSpec, arm: Arm) -> list[tuple[str, str]]:

@@ -88,7 +88,8 @@ def _preroll(
     return preroll
 
 
-def _warnings(data: mujoco.MjData) -> tuple[str, ...]:
+def mujoco_warnings(data: mujoco.MjData) -> tuple[str, ...]:
+    """The warnings MuJoCo raised in ``data``, each with its count."""
     return tuple(
         f"{name} ({int(w.number)}×)"
         for name, w in zip(_WARNINGS, data.warning)
@@ -141,7 +142,7 @@ def simulate(
         final_qpos=qpos_log[-1].copy(),
         effort=np.abs(force_log[:, arm.dof_adr]),
         finite=bool(np.all(np.isfinite(qpos_log)) and np.all(np.isfinite(force_log))),
-        warnings=_warnings(data),
+        warnings=mujoco_warnings(data),
         first_contact=first_contact,
         final_pos=final_pos,
         final_rot=final_rot,

@@ -40,9 +40,18 @@ class MujocoPlant:
 
     The arm is placed at ``q0`` (default home) and left ``settle`` seconds with torque off, so
     that it starts at rest where gravity and friction leave it, as an unpowered arm does.
+    ``mounting`` gives each joint's servo as mounted, (zero tick, direction), instead of the
+    configuration's; (2048, 1) everywhere makes the servo frame the joint's (for
+    hw.emulator.mounting.MountedPlant).
     """
 
-    def __init__(self, config: ArmConfig, q0: object = None, settle: float = SETTLE) -> None:
+    def __init__(
+        self,
+        config: ArmConfig,
+        q0: object = None,
+        settle: float = SETTLE,
+        mounting: Sequence[tuple[int, int]] | None = None,
+    ) -> None:
         arm = fit_servos(config.arm, config_servos(config)).arm
         self.arm = arm
         self.model = copy.copy(arm.model)
@@ -52,11 +61,12 @@ class MujocoPlant:
         self._gear = rig.gear
         self._dofs = arm.dof_adr
         joints = config.joints
-        self._sign = np.array([j.direction for j in joints], dtype=float)
+        zero, sign = zip(*(mounting or [(j.zero, j.direction) for j in joints]))
+        self._sign = np.array(sign, dtype=float)
         self._count = np.array([j.count for j in joints], dtype=float)
         self._stall = np.array([j.spec.stall_torque for j in joints]) * self._count
         rad_per_tick = np.array([j.spec.rad_per_tick for j in joints])
-        self._offset = (ZERO_PULSE - np.array([j.zero for j in joints])) * rad_per_tick
+        self._offset = (ZERO_PULSE - np.array(zero)) * rad_per_tick
         """Joint angle = sign · (servo angle + offset)."""
         q = arm.home if q0 is None else arm.check_q(q0)
         self.data.qpos[:] = arm.qpos(q)
@@ -92,6 +102,13 @@ class MujocoPlant:
             velocity=float(sign * self.data.qvel[dof]),
             torque=float(sign * torque / self._count[joint]),
         )
+
+    def back_drive(self, joint: int, position: float, velocity: float) -> None:
+        """A hand puts the joint at ``position`` (rad, in the servo's frame as observe reports
+        it), moving at ``velocity`` (hw.emulator.hand)."""
+        sign = self._sign[joint]
+        self.data.qpos[self.arm.qpos_adr[joint]] = sign * (position + self._offset[joint])
+        self.data.qvel[self._dofs[joint]] = sign * velocity
 
     def _apply(self, commands: Sequence[JointCommand]) -> None:
         model = self.model

@@ -1,16 +1,18 @@
-"""Running a suite's tasks: one at a time in this process, or in worker processes that each
-load the suite's rig once. Results come back in task order."""
+"""Running a suite's tasks: one at a time in this process, or in chunks on an executor (local
+worker processes or a Dask cluster, ``controller.cluster``) whose workers each load the
+suite's rig once. Results come back in task order."""
 
 from __future__ import annotations
 
-import multiprocessing
 import time
-from collections.abc import Callable, Iterator
-from dataclasses import replace
-from typing import Any
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from reachctl.controller.cluster.executor import Executor, make_executor
+from reachctl.controller.cluster.log import fingerprint
+from reachctl.controller.cluster.work import Work, cached, execute
 from reachctl.controller.errors import ReachctlError
 from reachctl.controller.ik.target import Target
 from reachctl.controller.pipeline.reach import reach
@@ -55,55 +57,59 @@ def run_task(rig: Rig, task: Task, allow_contacts: tuple[tuple[str, str], ...] =
     )
 
 
-_WORKER: dict[str, Any] = {}
+@dataclass(frozen=True)
+class SuiteChunk:
+    """Some of a suite's tasks, for a worker; ``suite`` has no tasks (its rig is the key of
+    the worker's cache)."""
+
+    suite: Suite
+    tasks: tuple[Task, ...]
 
 
-def _init_worker(suite: Suite) -> None:
-    _WORKER["suite"] = suite
-    _WORKER["rig"] = suite.rig()
+def run_chunk(chunk: SuiteChunk) -> list[TaskResult]:
+    """The chunk's tasks on the suite's rig, loaded once per worker."""
+    rig = cached(("suite", chunk.suite), chunk.suite.rig)
+    return [run_task(rig, task, chunk.suite.allow_contacts) for task in chunk.tasks]
 
 
-def _run_index(index: int) -> tuple[int, TaskResult]:
-    suite: Suite = _WORKER["suite"]
-    return index, run_task(_WORKER["rig"], suite.tasks[index], suite.allow_contacts)
+def failed_chunk(chunk: SuiteChunk, message: str) -> list[TaskResult]:
+    """Error results for the tasks of a chunk that kept failing."""
+    return [TaskResult(task, False, (), (), {}, 0.0, error=message) for task in chunk.tasks]
 
 
-def _context() -> multiprocessing.context.BaseContext:
-    """Forkserver where there is one (its server imports reachctl once), else spawn."""
-    if "forkserver" in multiprocessing.get_all_start_methods():
-        context = multiprocessing.get_context("forkserver")
-        context.set_forkserver_preload([__name__])
-        return context
-    return multiprocessing.get_context("spawn")
+def suite_work(suite: Suite, workers: int) -> Work:
+    """The suite's tasks in chunks of about a sixteenth of each worker's share."""
+    total = len(suite.tasks)
+    size = max(1, total // (max(workers, 1) * 16))
+    base = replace(suite, tasks=())
+    chunks = [SuiteChunk(base, suite.tasks[i : i + size]) for i in range(0, total, size)]
+    mark = fingerprint("check", chunks)
+    return Work("check", run_chunk, chunks, [len(c.tasks) for c in chunks], failed_chunk, mark)
 
 
 def run_suite(
     suite: Suite,
     jobs: int = 1,
     progress: Callable[[int, int, int], None] | None = None,
+    executor: Executor | None = None,
 ) -> list[TaskResult]:
-    """Run every task, in ``jobs`` worker processes (in this one for 1); results in task order.
+    """Run every task on ``executor`` (default: ``jobs`` local worker processes, this one for
+    1); results in task order. A chunk of tasks that keeps failing (a worker that dies under
+    it) gives error results after RETRIES more tries.
 
-    ``progress(done, total, mismatched)`` is called after each task.
+    ``progress(done, total, mismatched)`` is called after each chunk of tasks.
     """
     total = len(suite.tasks)
-    results: list[TaskResult | None] = [None] * total
-    mismatched = 0
+    runner = executor or make_executor("local", min(jobs, max(total, 1)))
+    work = suite_work(suite, runner.workers)
+    done = mismatched = 0
 
-    def collect(pairs: Iterator[tuple[int, TaskResult]]) -> None:
-        nonlocal mismatched
-        for done, (index, result) in enumerate(pairs, 1):
-            results[index] = result
-            mismatched += not result.matched
-            if progress is not None:
-                progress(done, total, mismatched)
+    def advance(index: int, rows: list[TaskResult]) -> None:
+        nonlocal done, mismatched
+        done += len(rows)
+        mismatched += sum(not r.matched for r in rows)
+        if progress is not None:
+            progress(done, total, mismatched)
 
-    if jobs <= 1 or total <= 1:
-        rig = suite.rig()
-        collect((i, run_task(rig, t, suite.allow_contacts)) for i, t in enumerate(suite.tasks))
-    else:
-        workers = min(jobs, total)
-        chunk = max(1, total // (workers * 16))
-        with _context().Pool(workers, initializer=_init_worker, initargs=(suite,)) as pool:
-            collect(pool.imap_unordered(_run_index, range(total), chunksize=chunk))
-    return [r for r in results if r is not None]
+    finished = execute(work, runner, progress=advance)
+    return [r for rows in finished.chunks for r in rows]

@@ -3,8 +3,10 @@ limits, Drive Mode, Homing Offset and shadows; the bus settings and SAFE_STATES)
 (``errors``, based on DriverError); the port (``port``), finding servos (``scan``), transactions
 with one servo (``link``), what the EEPROM should hold (``eeprom``), servo set-up
 (``configure``), the group transactions of a cycle and the state read (``cycle``), safe states
-(``safe_state``), the rate limiter (``limiter``), tick conversion (``ticks``) and the bus
-itself, a joint sink (``bus``).
+(``safe_state``), the rate limiter (``limiter``), tick conversion (``ticks``), the bus
+itself, a joint sink (``bus``), and a gripper on it (``gripper``); calibration in ticks: a
+joint's zero and direction from a reading, LeRobot's calibration in those terms
+(``calibration``).
 
 Imports: ``hw.dynamixel`` and ``hw.clock``; never ``controller`` or ``hw.emulator``.
 """

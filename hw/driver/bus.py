@@ -273,6 +273,13 @@ class DynamixelBus:
         """
         return self._link.read_bytes(self._link.index(joint), address, length)
 
+    def write_limit(self, joint: str | int, name: str, value: int) -> None:
+        """Set Goal Current or Goal PWM (raw units) of one servo: the cap on its effort while
+        it follows Goal Position (which only ``write`` sends). BusInputError for other items."""
+        if name not in ("Goal Current", "Goal PWM"):
+            raise BusInputError(f"{name!r} is not an effort limit (Goal Current, Goal PWM)")
+        self._link.write_item(self._link.index(joint), name, value, "limiting the effort")
+
     def hardware_errors(self) -> dict[int, tuple[str, ...]]:
         """Servo ID (shadows too) -> the hardware errors it reports (empty tuple: none)."""
         link = self._link

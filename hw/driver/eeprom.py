@@ -6,7 +6,7 @@ Those that another tool or the user may have set on purpose (KEPT) are compared 
 joints imply and never written unless the settings say ``configure``, or the servo is fresh from
 the factory (every kept item at its factory value, which nobody set):
 
-* Operating Mode: position control (3);
+* Operating Mode: the joint's, position control (3) unless it says otherwise (a gripper's);
 * Drive Mode: the joint's reverse bit, velocity-based profile, no torque on by goal update; a
   shadow faces its primary, so its reverse bit is the other way round (as the Interbotix arms
   are set: their shadows are in reverse Drive Mode);
@@ -94,7 +94,7 @@ def kept_items(joint: JointSettings, shadow: bool) -> dict[str, int]:
     for one of its shadows), and the primary's Homing Offset."""
     reverse = joint.reverse != shadow
     items = {
-        "Operating Mode": int(OperatingMode.POSITION),
+        "Operating Mode": int(joint.operating_mode),
         "Drive Mode": int(DriveMode.REVERSE if reverse else DriveMode.NORMAL),
         SECONDARY_ID: joint.id if shadow else SECONDARY_OFF,
     }

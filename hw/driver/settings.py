@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 from reachctl.hw.driver.errors import BusInputError
 from reachctl.hw.dynamixel.baud import BAUD_RATES
+from reachctl.hw.dynamixel.firmware import POSITION_MODES, OperatingMode
 from reachctl.hw.dynamixel.protocol import MAX_ID
 from reachctl.hw.dynamixel.servos import ServoSpec, UnknownServoError, servo_spec
 from reachctl.hw.dynamixel.units import RETURN_DELAY_UNIT
@@ -50,6 +51,9 @@ class JointSettings:
     shadows: tuple[int, ...] = ()
     """IDs of servos that follow this one through their Secondary(Shadow) ID(12), mounted
     facing it (Drive Mode reversed against this servo's) and reading as it does."""
+    operating_mode: int = OperatingMode.POSITION
+    """The servo's Operating Mode(11): one that follows Goal Position (a gripper's may be
+    Current-based Position, hw.dynamixel.grip)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "shadows", tuple(self.shadows))
@@ -71,6 +75,11 @@ class JointSettings:
                 "max_velocity and max_acceleration must be positive",
             ),
             (self.count >= 1, f"count must be at least 1, got {self.count}"),
+            (
+                self.operating_mode in POSITION_MODES
+                and self.operating_mode in spec.operating_modes,
+                f"operating mode {self.operating_mode} is not a position mode of {self.servo}",
+            ),
             (
                 abs(self.homing_offset) <= MAX_HOMING_OFFSET,
                 f"homing offset {self.homing_offset} is outside ±{MAX_HOMING_OFFSET} ticks",

@@ -126,6 +126,11 @@ class KinematicPlant:
         state = self._joints[joint]
         return JointState(state.position, state.velocity, state.torque)
 
+    def back_drive(self, joint: int, position: float, velocity: float) -> None:
+        """A hand puts the joint at ``position`` (rad), moving at ``velocity`` (rad/s)."""
+        state = self._joints[joint]
+        state.position, state.velocity, state.torque = position, velocity, 0.0
+
     def _step_joint(self, joint: _Joint, dt: float, command: JointCommand) -> None:
         spec = joint.spec
         if command.actuation is Actuation.OFF:

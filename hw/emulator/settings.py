@@ -2,6 +2,8 @@
 
 ServoSettings is recomputed when one of SETTINGS_INPUTS changes. The position loop's gains
 follow the e-manual's PWM law: PWM = KPP/128 × error (pulses), full PWM gives the stall torque.
+The torque limit is the PWM Limit's, and Goal PWM's outside PWM Control Mode (the e-manual: it
+limits the PWM there), the Current Limit's, and Goal Current's in Current-based Position mode.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ SETTINGS_INPUTS = frozenset(
         "Operating Mode",
         "Torque Enable",
         "PWM Limit",
+        "Goal PWM",
         "Current Limit",
         "Goal Current",
         "Homing Offset",
@@ -94,7 +97,10 @@ def derive_settings(
     mode = get("Operating Mode")
     drive = get("Drive Mode")
     torque_on = get("Torque Enable") == 1
-    limit = stall * get("PWM Limit") / FULL_PWM
+    pwm = get("PWM Limit")
+    if mode != OperatingMode.PWM:  # Goal PWM caps the output in every other mode
+        pwm = min(pwm, abs(get("Goal PWM")))
+    limit = stall * pwm / FULL_PWM
     if current_unit is not None:
         limit = min(limit, current_torque(spec, current_unit, get("Current Limit")))
         if mode == OperatingMode.CURRENT_BASED_POSITION:

@@ -28,6 +28,7 @@ SHARED = {
     "wx250s": "trossen_wx250s/scene.xml",
     "iiwa14": "kuka_iiwa_14/scene.xml",
     "so101": "so101/scene.xml",
+    "so101_urdf": "so101/so101_new_calib.urdf",
 }
 """The shared arms' scenes below the shared scenes folder."""
 MATRIX = {
@@ -40,6 +41,7 @@ MATRIX = {
     "arm7": [(0.288, -0.118, 0.157), (0.255, 0.061, 0.153)],
     "wx250s": [(0.192, -0.007, 0.247), (0.09, -0.018, 0.17)],
     "so101": [(0.374, -0.068, 0.105), (0.373, 0.014, 0.262)],
+    "so101_urdf": [(0.374, -0.068, 0.105), (0.373, 0.014, 0.262)],
 }
 DURATION = "1.5"
 """s of each motion (the matrix runs in real time: about 3 s a drive)."""

@@ -8,6 +8,8 @@ import pytest
 
 from reachctl.controller.ik import solve
 from reachctl.controller.ik.atlas import ROT_WEIGHT, atlas
+from reachctl.controller.ik.kernel.restarts import nearest
+from reachctl.controller.ik.packed import packed
 from reachctl.controller.ik.target import Target
 from reachctl.controller.model.arm import Arm, load_arm
 from sim_tests.ik.helpers import fk_target, mujoco_errors, mujoco_pose
@@ -36,11 +38,21 @@ def _pose_distance(arm: Arm, q: np.ndarray, target: Target) -> float:
     return float(np.sum((pos - target.pos) ** 2) + ROT_WEIGHT * (1.0 - (quat @ target.quat) ** 2))
 
 
+def ranked(arm: Arm, target: Target, count: int) -> np.ndarray:
+    """The solvers' ranking of the packed atlas: the ``count`` configurations nearest
+    ``target``, nearest first."""
+    table = packed(arm).atlas
+    dist, near = np.zeros(len(table)), np.zeros(count)
+    taken = nearest(table, target.pos, target.quat, True, dist, near, count)
+    return table[near[:taken].astype(int), : arm.dof]
+
+
 def test_nearest_ranks_by_pose_distance(arm6: Arm) -> None:
     book = atlas(arm6)
     entry = 1234
     target = Target.make(book.pos[entry], quat=book.quat[entry])
-    near = book.nearest(target, 8)
+    near = ranked(arm6, target, 8)
+    assert near.shape == (8, arm6.dof)
     assert np.array_equal(near[0], book.q[entry])
     dist = [_pose_distance(arm6, q, target) for q in near]
     assert dist == sorted(dist)

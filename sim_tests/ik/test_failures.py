@@ -9,9 +9,10 @@ import pytest
 
 from reachctl.controller.ik import Status, Target, solve
 from reachctl.controller.ik.ccd import STEP_CAP
+from reachctl.controller.ik.kernel.joints import angle_within, within
+from reachctl.controller.ik.packed import packed
 from reachctl.controller.ik.solve import check_method
 from reachctl.controller.ik.target import MethodNotApplicable
-from reachctl.controller.ik.wrap import angle_within, wrap_into_limits
 from reachctl.controller.model.arm import Arm, load_arm
 from sim_tests.ik.helpers import fk_target, mujoco_errors, mujoco_pose
 
@@ -200,7 +201,7 @@ def test_a_target_that_makes_ccd_crawl_stops_at_the_cap() -> None:
 def test_a_wrapping_joint_in_the_gap_of_its_range_goes_to_the_nearer_end() -> None:
     # arm6's waist turns ±3.14158 rad: 2.5e-5 rad short of a full turn.
     arm = load_arm("arm6")
-    wraps = np.array([True, False, False, True, False, True])
+    joints = packed(arm).joints
     lower, upper = float(arm.lower[0]), float(arm.upper[0])
     q = np.zeros(arm.dof)
     for value, expected in (
@@ -209,7 +210,8 @@ def test_a_wrapping_joint_in_the_gap_of_its_range_goes_to_the_nearer_end() -> No
         (lower - 0.5, lower - 0.5 + 2 * np.pi),
     ):
         q[0] = value
-        assert wrap_into_limits(arm, q, wraps)[0] == pytest.approx(expected, abs=1e-12)
+        within(joints, q)
+        assert q[0] == pytest.approx(expected, abs=1e-12)
         assert angle_within(value, lower, upper, True) == pytest.approx(expected, abs=1e-12)
 
 

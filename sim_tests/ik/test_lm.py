@@ -1,6 +1,6 @@
-"""The Levenberg-Marquardt core that dls and solve_batch share (ik.lm): both solvers reach the
-same tolerance and end with the same Status for the same targets, checked with MuJoCo's own FK;
-the core's rules give the same answers on floats (dls) and on arrays (solve_batch)."""
+"""The Levenberg-Marquardt core that dls and solve_batch share (ik.lm, compiled in ik.kernel): both
+solvers reach the same tolerance and end with the same Status for the same targets, checked with
+MuJoCo's own FK; the kernel's rules follow Nielsen's damping and Status.of."""
 
 from __future__ import annotations
 
@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 
 from reachctl.controller.ik import Status, Target, lm, solve, solve_batch
+from reachctl.controller.ik.kernel.dls import status_code, tolerance
+from reachctl.controller.ik.kernel.lm import damping_taken
 from reachctl.controller.ik.target import STATUSES
 from reachctl.controller.model.arm import Arm, load_arm
 from sim_tests.ik.helpers import mujoco_errors, mujoco_pose
@@ -71,43 +73,35 @@ def test_one_step_is_an_iteration_limit_for_both() -> None:
 
 def test_status_codes_follow_status_of() -> None:
     assert [STATUSES[s.code] for s in Status] == list(Status)
-    flags = np.array(list(itertools.product((False, True), repeat=3)))
-    codes = lm.status_codes(flags[:, 0], flags[:, 1], flags[:, 2])
-    assert codes.dtype == np.int8
-    for (converged, unreachable, out), code in zip(flags.tolist(), codes.tolist()):
+    for converged, unreachable, out in itertools.product((False, True), repeat=3):
+        code = status_code(converged, unreachable, out)
         assert STATUSES[code] is Status.of(converged, unreachable, out)
 
 
-def test_the_rules_agree_on_floats_and_arrays() -> None:
+def test_nielsens_rule_and_the_tolerances() -> None:
     rng = np.random.default_rng(5)
     err = rng.uniform(1e-12, 1.0, 2000)
     err_new = err * rng.uniform(0.0, 1.0, err.size)
     # Predictions above, at and below the actual decrease, and not positive.
     predicted = (err - err_new) * rng.choice([0.0, 0.5, 1.0, 1.3, 3.0, -1.0], err.size)
     lam = 10.0 ** rng.uniform(-10.0, 4.0, err.size)
-    nu = rng.choice([2.0, 4.0, 16.0], err.size)
-    taken = lm.damping_taken_batch(lam, err, err_new, predicted)
-    refused = lm.damping_refused(lam, nu)
-    window = err * rng.uniform(0.5, 3.0, err.size)
-    stalled = lm.stalled(err, window)
-    tol = lm.Tolerance.of(1e-3, 1e-2, True)
-    pos2, rot2 = err * 1e-5, err_new * 1e-4
-    met = tol.met(pos2, rot2)
+    # λ·max(LAMBDA_SHRINK, 1 - (2ρ - 1)³), ρ = actual / predicted (1 where predicted ≤ actual).
+    actual = err - err_new
+    gain = np.where(predicted > actual, actual / np.where(predicted > actual, predicted, 1), 1)
+    expected = np.maximum(lam * np.maximum(1 - (2 * gain - 1) ** 3, lm.LAMBDA_SHRINK), 1e-9)
+    pos2_tol, rot2_tol, both2, either2 = tolerance(1e-3, 1e-2, True)
+    assert (pos2_tol, rot2_tol, both2, either2) == pytest.approx((1e-6, 1e-4, 1e-6, 1.01e-4))
+    assert tolerance(1e-3, 1e-2, False)[2:] == pytest.approx((1e-6, 0.0))
     for i in range(err.size):
-        scalar = lm.damping_taken(
-            float(lam[i]), float(err[i]), float(err_new[i]), float(predicted[i])
-        )
-        assert scalar == taken[i]
-        assert scalar >= lm.LAMBDA_MIN
-        assert lm.damping_refused(float(lam[i]), float(nu[i])) == (refused[0][i], refused[1][i])
-        assert lm.stalled(float(err[i]), float(window[i])) == stalled[i]
-        assert tol.met(float(pos2[i]), float(rot2[i])) == met[i]
+        taken = damping_taken(float(lam[i]), float(err[i]), float(err_new[i]), predicted[i], False)
+        assert taken == pytest.approx(expected[i], rel=1e-12)
+        assert taken >= lm.LAMBDA_MIN
 
 
 def test_a_sure_gain_gets_the_largest_shrink() -> None:
     # Below SURE_GAIN·|e|², |e|² stands in for the predicted decrease (dls skips computing it).
     for err in (1e-10, 1e-3, 1.0, 50.0):
         for fraction in (0.0, 0.5 * lm.SURE_GAIN, lm.SURE_GAIN * (1 - 1e-9)):
-            lam = lm.damping_taken(0.01, err, fraction * err, err)
+            lam = damping_taken(0.01, err, fraction * err, err, False)
             assert lam == pytest.approx(0.01 * lm.LAMBDA_SHRINK, rel=1e-12)
-            assert lm.damping_taken(0.01, err, fraction * err, None) == lam
+            assert damping_taken(0.01, err, fraction * err, 0.0, True) == lam

@@ -19,10 +19,16 @@ from sim_tests.conftest import CONFIGS, SHARED_SCENES, shared_scene
 
 SUITES = sorted(CONFIGS.glob("*_tasks.toml"))
 SCENE_SUITES = {"wx250s_tasks.toml": "wx250s", "iiwa14_tasks.toml": "iiwa14"}
+URDF_SUITES = {"so101_urdf_tasks.toml": "so101/so101_new_calib.urdf"}
+"""Suites whose config names a URDF below ../../shared/scenes, relative to config/."""
 
 
 def suite_file(path: Path) -> Path:
     """The suite, skipping where the shared scene it runs on is not on this machine."""
+    if path.name in URDF_SUITES:
+        urdf = CONFIGS.parent.parent / "shared" / "scenes" / URDF_SUITES[path.name]
+        if not urdf.is_file():
+            pytest.skip(f"{path.name} expects the URDF at {urdf}")
     if path.name in SCENE_SUITES:
         scene = shared_scene(SCENE_SUITES[path.name])
         if path.name == "wx250s_tasks.toml":

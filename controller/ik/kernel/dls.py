@@ -1,0 +1,189 @@
+"""Damped least squares with restarts, compiled: one solve (``solve``) and N in parallel
+(``solve_many``), the same code.
+
+A solve runs LM descents (:mod:`kernel.lm`) until within tolerance, the iteration cap or the
+deadline. Before the first descent the first joint turns to face the target (one CCD step).
+After each descent the joints that wrap are brought into their ranges (a pose whose wrap moved
+it is evaluated again). A stalled descent restarts: first from the atlas entries nearest the
+target, nearest first, then from uniform draws (seeded). A target known to be out of reach
+gets one descent without stall tests: its closest pose. The best configuration is kept and
+returned within the limits.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from reachctl.controller.ik.kernel.clock import now
+from reachctl.controller.ik.kernel.fk import quat_to_matrix
+from reachctl.controller.ik.kernel.joints import outside, within
+from reachctl.controller.ik.kernel.lm import descend, evaluate, root_turn
+from reachctl.controller.ik.kernel.restarts import mix, nearest, uniform
+from reachctl.controller.ik.kernel.sweeps import ON_AXIS
+from reachctl.controller.ik.kernel.work import NEAREST, Work, carve
+from reachctl.controller.ik.packed import (
+    ATLAS_RESTARTS,
+    DESCENT_STEPS,
+    FACE_TARGET,
+    FULL,
+    LAMBDA_START,
+    LOWER,
+    MAX_ITER,
+    NULL_GAIN,
+    POS_TOL,
+    ROT_TOL,
+    SEED,
+    TARGET,
+    TIME_LIMIT,
+    UNREACHABLE,
+    UPPER,
+)
+
+
+@numba.njit(cache=True)
+def tolerance(pos_tol: float, rot_tol: float, full: bool) -> tuple[float, float, float, float]:
+    """(pos², rot², both², either²): below both² both tolerances hold whatever the split of
+    |e|², above either² (0 without orientation) one is surely missed (:class:`ik.lm.Tolerance`)."""
+    pos2, rot2 = pos_tol * pos_tol, rot_tol * rot_tol
+    if not full:
+        return pos2, rot2, pos2, 0.0
+    return pos2, rot2, min(pos2, rot2), pos2 + rot2
+
+
+@numba.njit(cache=True)
+def status_code(converged: bool, unreachable: bool, out_of_iterations: bool) -> int:
+    """:meth:`Status.of` as its code (0 converged, 1 unreachable, 2 iteration limit, 3 time
+    limit): the index in ``STATUSES``."""
+    if converged:
+        return 0
+    if unreachable:
+        return 1
+    return 2 if out_of_iterations else 3
+
+
+@numba.njit(cache=True)
+def _begin(
+    frames: np.ndarray, joints: np.ndarray, w: Work, tp: np.ndarray, full: bool, face: float
+) -> float:
+    """Put the chain at w.q (the first joint turned to face the target by more than ``face``
+    rad): its |e|²."""
+    err, _, _ = evaluate(frames, joints, w, w.q, tp, full)
+    if face > 0.0:
+        turn = root_turn(joints, w, w.q, tp, ON_AXIS)
+        if abs(turn) > face:
+            w.q[0] += turn
+            err, _, _ = evaluate(frames, joints, w, w.q, tp, full)
+    return err
+
+
+@numba.njit(cache=True)
+def _restart(
+    joints: np.ndarray, atlas: np.ndarray, w: Work, tp: np.ndarray, tq: np.ndarray,
+    full: bool, taken: int, nearby: int, count: int,
+) -> int:  # fmt: skip
+    """Put the start of restart number ``taken`` (from 1) into w.start: the atlas entries
+    nearest the target first (``count`` of them, ranked on first use; ``nearby`` of them ranked
+    so far, -1 before), then uniform draws. Returns ``nearby``."""
+    if taken <= count:
+        if nearby < 0:
+            nearby = nearest(atlas, tp, tq, full, w.dist, w.near, min(count, NEAREST))
+        if taken <= nearby:
+            w.start[:] = atlas[int(w.near[taken - 1]), : w.q.shape[0]]
+            return nearby
+    uniform(joints, w.rng, w.start)
+    return nearby
+
+
+@numba.njit(cache=True)
+def run(
+    frames: np.ndarray, joints: np.ndarray, atlas: np.ndarray, w: Work, par: np.ndarray,
+    tp: np.ndarray, tq: np.ndarray, q0: np.ndarray, out_q: np.ndarray, result: np.ndarray,
+    hist: np.ndarray, seed: np.uint64, unreachable: bool,
+) -> None:  # fmt: skip
+    """One solve from ``q0`` into ``out_q`` and ``result`` (:data:`ik.packed.RESULT_SIZE`)."""
+    n, full = q0.shape[0], par[FULL] != 0.0
+    if full:
+        quat_to_matrix(tq, w.trot)
+    tol = tolerance(par[POS_TOL], par[ROT_TOL], full)
+    deadline = now(w.clock) + par[TIME_LIMIT]
+    pull = par[NULL_GAIN] if n > (6 if full else 3) else 0.0
+    s = (tp, full, pull, par[LAMBDA_START], tol, deadline, w.q0)
+    max_iter, per_descent = int(par[MAX_ITER]), int(par[DESCENT_STEPS])
+    for k in range(n):
+        w.q0[k] = min(max(q0[k], joints[k, LOWER]), joints[k, UPPER])
+    w.start[:] = w.q0
+    w.rng[0] = mix(seed)
+    best_err, best_pos2, best_rot2 = math.inf, math.inf, math.inf
+    total, count, taken, nearby, converged = 0, 0, 0, -1, False
+    while True:
+        left = max_iter - total
+        w.q[:] = w.start
+        err = _begin(frames, joints, w, tp, full, par[FACE_TARGET] if taken == 0 else 0.0)
+        if count < hist.shape[0]:
+            hist[count] = math.sqrt(err)
+            count += 1
+        budget = left if unreachable else min(per_descent, left)
+        err, converged, steps, count = descend(
+            frames, joints, w, s, budget, not unreachable, err, hist, count
+        )
+        total += steps
+        e = w.e
+        pos2, rot2 = (
+            e[0] * e[0] + e[1] * e[1] + e[2] * e[2],
+            e[3] * e[3] + e[4] * e[4] + e[5] * e[5],
+        )
+        if outside(joints, w.q):
+            within(joints, w.q)
+            err, pos2, rot2 = evaluate(frames, joints, w, w.q, tp, full)
+            converged = pos2 <= tol[0] and rot2 <= tol[1]
+        if err < best_err:
+            w.best[:] = w.q
+            best_err, best_pos2, best_rot2 = err, pos2, rot2
+        if converged or unreachable or total >= max_iter or now(w.clock) > deadline:
+            break
+        taken += 1
+        nearby = _restart(joints, atlas, w, tp, tq, full, taken, nearby, int(par[ATLAS_RESTARTS]))
+    for k in range(n):  # a step to a joint's limit can end one rounding error beyond it
+        out_q[k] = min(max(w.best[k], joints[k, LOWER]), joints[k, UPPER])
+    result[0] = status_code(converged, unreachable, total >= max_iter)
+    result[1], result[4] = total, count
+    result[2], result[3] = math.sqrt(best_pos2), math.sqrt(best_rot2)
+
+
+@numba.njit(cache=True)
+def solve(
+    frames: np.ndarray, joints: np.ndarray, atlas: np.ndarray, ws: np.ndarray, par: np.ndarray,
+    out: np.ndarray, hist: np.ndarray,
+) -> None:  # fmt: skip
+    """One dls solve of the target in ``par`` (:func:`ik.packed.parameters`) into ``out``
+    (the configuration, then the result row)."""
+    n = joints.shape[0]
+    w = carve(ws, n, atlas.shape[0])
+    seed = np.uint64(int(par[SEED]) & 0x7FFFFFFFFFFFFFFF)
+    tp, tq, q0 = par[TARGET : TARGET + 3], par[TARGET + 3 : TARGET + 7], par[TARGET + 7 :]
+    run(frames, joints, atlas, w, par, tp, tq, q0, out[:n], out[n:], hist, seed,
+        par[UNREACHABLE] != 0)  # fmt: skip
+
+
+@numba.njit(cache=True, parallel=True)
+def solve_many(
+    frames: np.ndarray, joints: np.ndarray, atlas: np.ndarray, ws: np.ndarray, par: np.ndarray,
+    out: np.ndarray,
+) -> None:  # fmt: skip
+    """N dls solves, one per row of ``par`` (N, parameters) into the rows of ``out``, on
+    ws.shape[0] threads (one work buffer each). Row i's restarts are seeded by its par[SEED]
+    and i, so results do not depend on the threads."""
+    lanes, size, n = ws.shape[0], par.shape[0], joints.shape[0]
+    none = np.zeros(0)
+    for lane in numba.prange(lanes):
+        w = carve(ws[lane], n, atlas.shape[0])
+        for i in range(lane, size, lanes):
+            row = par[i]
+            base = np.uint64(int(row[SEED]) & 0x7FFFFFFFFFFFFFFF)
+            seed = mix(base + np.uint64(i) * np.uint64(0x9E3779B97F4A7C15))
+            run(frames, joints, atlas, w, row, row[TARGET : TARGET + 3],
+                row[TARGET + 3 : TARGET + 7], row[TARGET + 7 : TARGET + 7 + n], out[i, :n],
+                out[i, n:], none, seed, row[UNREACHABLE] != 0.0)  # fmt: skip

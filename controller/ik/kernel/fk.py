@@ -1,0 +1,167 @@
+"""Forward kinematics, the geometric Jacobian and the pose error of a packed chain, compiled.
+
+The end-effector pose is F0 M0(q0) F1 M1(q1) ... F(n-1) M(n-1)(q(n-1)) Fn, the fixed transforms
+F of ``frames`` and the joint motions M (a rotation about a hinge's axis by q - q_ref, by
+Rodrigues' formula, or a translation along a slide's axis). A joint's anchor is the position
+after F_k, its world axis the frame's rotation times its local axis. World frame, metres,
+radians; rotations row-major in flat arrays.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from reachctl.controller.ik.packed import AXIS, Q_REF, SLIDE
+
+
+@numba.njit(cache=True)
+def _times(r: tuple, m: tuple) -> tuple:
+    """The product of two row-major 3×3 rotations given as 9-tuples."""
+    return (
+        r[0] * m[0] + r[1] * m[3] + r[2] * m[6], r[0] * m[1] + r[1] * m[4] + r[2] * m[7],
+        r[0] * m[2] + r[1] * m[5] + r[2] * m[8], r[3] * m[0] + r[4] * m[3] + r[5] * m[6],
+        r[3] * m[1] + r[4] * m[4] + r[5] * m[7], r[3] * m[2] + r[4] * m[5] + r[5] * m[8],
+        r[6] * m[0] + r[7] * m[3] + r[8] * m[6], r[6] * m[1] + r[7] * m[4] + r[8] * m[7],
+        r[6] * m[2] + r[7] * m[5] + r[8] * m[8],
+    )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _rodrigues(ax: float, ay: float, az: float, t: float) -> tuple:
+    """The rotation about the unit axis (ax, ay, az) by ``t`` rad: I + sin t K + (1 - cos t) K²."""
+    c, s = math.cos(t), math.sin(t)
+    v = 1.0 - c
+    return (
+        c + v * ax * ax, v * ax * ay - s * az, v * ax * az + s * ay,
+        v * ax * ay + s * az, c + v * ay * ay, v * ay * az - s * ax,
+        v * ax * az - s * ay, v * ay * az + s * ax, c + v * az * az,
+    )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _rotation(frames: np.ndarray, k: int) -> tuple:
+    """Row k's first 9 entries (a rotation, row-major) as a 9-tuple."""
+    f = frames
+    return (f[k, 0], f[k, 1], f[k, 2], f[k, 3], f[k, 4], f[k, 5], f[k, 6], f[k, 7], f[k, 8])
+
+
+@numba.njit(cache=True)
+def forward(
+    frames: np.ndarray, joints: np.ndarray, q: np.ndarray, start: int, rots: np.ndarray,
+    anchors: np.ndarray, axes: np.ndarray, ee: np.ndarray,
+) -> None:  # fmt: skip
+    """Joint anchors and world axes (dof, 3), each joint frame's rotation before its motion
+    ``rots`` (dof, 9, row-major) and the end-effector pose ``ee`` (12,): rotation row-major, then
+    position, at configuration ``q``. From joint ``start`` on: the entries of the joints before
+    it are kept (they do not depend on the joints from ``start`` on)."""
+    if start == 0:
+        r = _rotation(frames, 0)
+        px, py, pz = frames[0, 9], frames[0, 10], frames[0, 11]
+    else:
+        r = _rotation(rots, start)
+        px, py, pz = anchors[start, 0], anchors[start, 1], anchors[start, 2]
+    for k in range(start, q.shape[0]):
+        ax, ay, az = joints[k, AXIS], joints[k, AXIS + 1], joints[k, AXIS + 2]
+        wx = r[0] * ax + r[1] * ay + r[2] * az
+        wy = r[3] * ax + r[4] * ay + r[5] * az
+        wz = r[6] * ax + r[7] * ay + r[8] * az
+        anchors[k, 0], anchors[k, 1], anchors[k, 2] = px, py, pz
+        axes[k, 0], axes[k, 1], axes[k, 2] = wx, wy, wz
+        for i in range(9):
+            rots[k, i] = r[i]
+        t = q[k] - joints[k, Q_REF]
+        if joints[k, SLIDE] != 0.0:
+            px, py, pz = px + wx * t, py + wy * t, pz + wz * t
+        else:
+            r = _times(r, _rodrigues(ax, ay, az, t))
+        fx, fy, fz = frames[k + 1, 9], frames[k + 1, 10], frames[k + 1, 11]
+        px += r[0] * fx + r[1] * fy + r[2] * fz
+        py += r[3] * fx + r[4] * fy + r[5] * fz
+        pz += r[6] * fx + r[7] * fy + r[8] * fz
+        r = _times(r, _rotation(frames, k + 1))
+    for i in range(9):
+        ee[i] = r[i]
+    ee[9], ee[10], ee[11] = px, py, pz
+
+
+@numba.njit(cache=True)
+def jacobian(
+    joints: np.ndarray, anchors: np.ndarray, axes: np.ndarray, ee: np.ndarray, jac: np.ndarray
+) -> None:
+    """The geometric Jacobian ``jac`` (6, dof) (rows 0-2 linear, 3-5 angular velocity, world
+    frame) at the end effector, from :func:`forward`'s anchors, axes and pose."""
+    ex, ey, ez = ee[9], ee[10], ee[11]
+    for k in range(anchors.shape[0]):
+        wx, wy, wz = axes[k, 0], axes[k, 1], axes[k, 2]
+        if joints[k, SLIDE] != 0.0:
+            jac[0, k], jac[1, k], jac[2, k] = wx, wy, wz
+            jac[3, k] = jac[4, k] = jac[5, k] = 0.0
+            continue
+        lx, ly, lz = ex - anchors[k, 0], ey - anchors[k, 1], ez - anchors[k, 2]
+        jac[0, k] = wy * lz - wz * ly
+        jac[1, k] = wz * lx - wx * lz
+        jac[2, k] = wx * ly - wy * lx
+        jac[3, k], jac[4, k], jac[5, k] = wx, wy, wz
+
+
+@numba.njit(cache=True)
+def quat_to_matrix(quat: np.ndarray, rot: np.ndarray) -> None:
+    """The rotation ``rot`` (9,) row-major of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = quat[0], quat[1], quat[2], quat[3]
+    rot[0], rot[1], rot[2] = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
+    rot[3], rot[4], rot[5] = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
+    rot[6], rot[7], rot[8] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+
+
+@numba.njit(cache=True)
+def _relative_rotvec(ee: np.ndarray, trot: np.ndarray) -> tuple[float, float, float]:
+    """The rotation vector (world frame, rad) of R·Rtᵀ, R the end effector's rotation and Rt
+    the target's: by the quaternion of that product (Shepperd's branches), the shorter way."""
+    m00 = ee[0] * trot[0] + ee[1] * trot[1] + ee[2] * trot[2]
+    m01 = ee[0] * trot[3] + ee[1] * trot[4] + ee[2] * trot[5]
+    m02 = ee[0] * trot[6] + ee[1] * trot[7] + ee[2] * trot[8]
+    m10 = ee[3] * trot[0] + ee[4] * trot[1] + ee[5] * trot[2]
+    m11 = ee[3] * trot[3] + ee[4] * trot[4] + ee[5] * trot[5]
+    m12 = ee[3] * trot[6] + ee[4] * trot[7] + ee[5] * trot[8]
+    m20 = ee[6] * trot[0] + ee[7] * trot[1] + ee[8] * trot[2]
+    m21 = ee[6] * trot[3] + ee[7] * trot[4] + ee[8] * trot[5]
+    m22 = ee[6] * trot[6] + ee[7] * trot[7] + ee[8] * trot[8]
+    trace = m00 + m11 + m22
+    if trace > 0.0:
+        s = 2.0 * math.sqrt(1.0 + trace)
+        w, x, y, z = 0.25 * s, (m21 - m12) / s, (m02 - m20) / s, (m10 - m01) / s
+    elif m00 > m11 and m00 > m22:
+        s = 2.0 * math.sqrt(1.0 + m00 - m11 - m22)
+        w, x, y, z = (m21 - m12) / s, 0.25 * s, (m01 + m10) / s, (m02 + m20) / s
+    elif m11 > m22:
+        s = 2.0 * math.sqrt(1.0 + m11 - m00 - m22)
+        w, x, y, z = (m02 - m20) / s, (m01 + m10) / s, 0.25 * s, (m12 + m21) / s
+    else:
+        s = 2.0 * math.sqrt(1.0 + m22 - m00 - m11)
+        w, x, y, z = (m10 - m01) / s, (m02 + m20) / s, (m12 + m21) / s, 0.25 * s
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    sin_half = math.sqrt(x * x + y * y + z * z)
+    if sin_half < 1e-300:
+        return 0.0, 0.0, 0.0
+    scale = 2.0 * math.atan2(sin_half, w) / sin_half
+    return scale * x, scale * y, scale * z
+
+
+@numba.njit(cache=True)
+def pose_error(
+    ee: np.ndarray, tp: np.ndarray, trot: np.ndarray, full: bool, e: np.ndarray
+) -> tuple[float, float]:
+    """The pose error ``e`` (6,): position minus target (m), then the rotation vector from the
+    target's orientation to the end effector's (rad, 0 without ``full``); returns the squared
+    position and orientation errors."""
+    e[0], e[1], e[2] = ee[9] - tp[0], ee[10] - tp[1], ee[11] - tp[2]
+    pos2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
+    if not full:
+        e[3] = e[4] = e[5] = 0.0
+        return pos2, 0.0
+    e[3], e[4], e[5] = _relative_rotvec(ee, trot)
+    return pos2, e[3] * e[3] + e[4] * e[4] + e[5] * e[5]

@@ -1,0 +1,122 @@
+"""The views one solve carves out of its float64 work buffer (:data:`ik.packed.Packed.work`).
+
+The views are made from the buffer's address (``numba.carray``): arrays without a reference
+count of their own, so that handing them between the kernel's functions costs no atomic
+operations, and carving one allocates nothing. They are valid while the buffer lives, which the
+caller of a kernel holds.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numba
+import numpy as np
+from numba import types
+from numba.extending import intrinsic
+
+NEAREST = 32
+"""Most atlas entries a solve restarts from."""
+
+
+class Work(NamedTuple):
+    """Scratch of one solve, every entry a view into one buffer (nothing is allocated)."""
+
+    q: np.ndarray
+    dq: np.ndarray
+    z: np.ndarray
+    best: np.ndarray
+    start: np.ndarray
+    trial: np.ndarray
+    grad: np.ndarray
+    gpull: np.ndarray
+    box_lo: np.ndarray
+    box_hi: np.ndarray
+    curve: np.ndarray
+    accel: np.ndarray
+    q0: np.ndarray
+    """The start within the limits (the null-space pull's goal)."""
+    free: np.ndarray
+    before: np.ndarray
+    e: np.ndarray
+    e_here: np.ndarray
+    probe: np.ndarray
+    jdq: np.ndarray
+    jac: np.ndarray
+    a: np.ndarray
+    al: np.ndarray
+    chol: np.ndarray
+    anchors: np.ndarray
+    axes: np.ndarray
+    rots: np.ndarray
+    """(dof, 9) each joint frame's rotation before its motion (:func:`fk.forward`)."""
+    ee: np.ndarray
+    """(12,) end-effector rotation (row-major) and position."""
+    trot: np.ndarray
+    """(9,) the target's rotation, row-major."""
+    dist: np.ndarray
+    near: np.ndarray
+    clock: np.ndarray
+    """(2,) int64 timespec of :func:`clock.now`."""
+    rng: np.ndarray
+    """(1,) uint64 state of :func:`restarts.uniform`."""
+    points: np.ndarray
+    reached: np.ndarray
+    lengths: np.ndarray
+
+
+def _address_of(typingctx: Any, buffer: Any, offset: Any, kind: Any) -> Any:
+    """The address of ``buffer[offset]`` as a pointer to ``kind`` (np.float64, np.int64, ...)."""
+    del typingctx
+    sig = types.CPointer(kind.dtype)(buffer, offset, kind)
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        array = context.make_array(signature.args[0])(context, builder, args[0])
+        pointer = builder.gep(array.data, [args[1]])
+        return builder.bitcast(pointer, context.get_value_type(signature.return_type))
+
+    return sig, codegen
+
+
+_address: Any = intrinsic(_address_of)
+
+
+@numba.njit(cache=True)
+def _vector(ws: np.ndarray, at: int, size: int) -> np.ndarray:
+    return numba.carray(_address(ws, at, np.float64), size)
+
+
+@numba.njit(cache=True)
+def _matrix(ws: np.ndarray, at: int, rows: int, cols: int) -> np.ndarray:
+    return numba.carray(_address(ws, at, np.float64), (rows, cols))
+
+
+@numba.njit(cache=True)
+def carve(ws: np.ndarray, n: int, atlas_size: int) -> Work:
+    """The Work of a chain of ``n`` joints and an atlas of ``atlas_size`` entries in ``ws``."""
+    six, jac = 16 * n, 16 * n + 24
+    mat, frame = jac + 6 * n, jac + 6 * n + 3 * n * n
+    ee = frame + 6 * n
+    dist = ee + 21
+    ints = dist + atlas_size + NEAREST
+    pts = ints + 4
+    return Work(
+        _vector(ws, 0, n), _vector(ws, n, n), _vector(ws, 2 * n, n), _vector(ws, 3 * n, n),
+        _vector(ws, 4 * n, n), _vector(ws, 5 * n, n), _vector(ws, 6 * n, n),
+        _vector(ws, 7 * n, n), _vector(ws, 8 * n, n), _vector(ws, 9 * n, n),
+        _vector(ws, 10 * n, n), _vector(ws, 11 * n, n), _vector(ws, 12 * n, n),
+        _vector(ws, 13 * n, n), _vector(ws, 15 * n, n),
+        _vector(ws, six, 6), _vector(ws, six + 6, 6), _vector(ws, six + 12, 6),
+        _vector(ws, six + 18, 6),
+        _matrix(ws, jac, 6, n),
+        _matrix(ws, mat, n, n), _matrix(ws, mat + n * n, n, n),
+        _matrix(ws, mat + 2 * n * n, n, n),
+        _matrix(ws, frame, n, 3), _matrix(ws, frame + 3 * n, n, 3),
+        _matrix(ws, pts + 6 * (n + 1) + n, n, 9),
+        _vector(ws, ee, 12), _vector(ws, ee + 12, 9),
+        _vector(ws, dist, atlas_size), _vector(ws, dist + atlas_size, NEAREST),
+        numba.carray(_address(ws, ints, np.int64), 2),
+        numba.carray(_address(ws, ints + 2, np.uint64), 1),
+        _matrix(ws, pts, n + 1, 3), _matrix(ws, pts + 3 * (n + 1), n + 1, 3),
+        _vector(ws, pts + 6 * (n + 1), n),
+    )  # fmt: skip
