@@ -94,6 +94,37 @@ def add_model_override(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def add_model_or_config(parser: argparse.ArgumentParser, what: str) -> None:
+    """MODEL (``what`` it may name) or --config FILE, and --model PATH to replace the config's."""
+    parser.add_argument("model", nargs="?", help=what)
+    parser.add_argument("--config", type=Path, help="an arm configuration (TOML) instead")
+    add_model_override(parser)
+
+
+def add_servo_models(parser: argparse.ArgumentParser, note: str = "") -> None:
+    """--servo MODEL|JOINT=MODEL, repeated, with MODEL (``note`` ends the help)."""
+    parser.add_argument(
+        "--servo",
+        action="append",
+        metavar="MODEL|JOINT=MODEL",
+        help="with MODEL: the servo model of every joint, or of one joint (repeat the option"
+        f"{note})",
+    )
+
+
+def model_or_config(args: argparse.Namespace) -> tuple[str | None, dict[str, str]]:
+    """Check that MODEL or --config FILE is given, each with only the options that go with it
+    (add_model_or_config, add_chain_arguments, add_servo_models); the --servo entries
+    (servo_option)."""
+    if (args.model is None) == (args.config is None):
+        raise InputError("give either MODEL or --config FILE")
+    if args.config is not None and (args.ee or args.base or args.servo):
+        raise InputError("--ee, --base and --servo come from the configuration with --config")
+    if args.config is None and args.config_model is not None:
+        raise InputError("--model PATH replaces the model of --config FILE; without one give MODEL")
+    return servo_option(args.servo)
+
+
 def servo_option(entries: list[str] | None) -> tuple[str | None, dict[str, str]]:
     """``--servo MODEL`` and ``--servo JOINT=MODEL`` entries: (the model of every joint not
     named, or None; joint name -> model)."""

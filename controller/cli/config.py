@@ -1,4 +1,5 @@
-"""``reachctl config FILE``: check an arm configuration and show its servo map."""
+"""``reachctl config FILE``: check an arm configuration and show its servo map (the joints'
+servos and the [gripper]'s)."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import json
 from dataclasses import asdict
 
 from reachctl.controller.cli.args import add_json, add_model_override
+from reachctl.controller.config.gripper import GripperConfig
 from reachctl.controller.config.load import load_config
 
 
@@ -31,6 +33,7 @@ def run(args: argparse.Namespace) -> int:
                     "solver": asdict(cfg.solver),
                     "motion": asdict(cfg.motion),
                     "safety": asdict(cfg.safety),
+                    "gripper": None if cfg.gripper is None else asdict(cfg.gripper),
                 }
             )
         )
@@ -46,5 +49,24 @@ def run(args: argparse.Namespace) -> int:
             f"{j.name:<14}{j.id:>4}  {j.servo:<12}{j.min:>+9.4f}{j.max:>+9.4f}"
             f"{j.max_velocity:>7.2f}{j.max_acceleration:>7.1f}{j.stall_torque:>11.2f}"
         )
+    if cfg.gripper is not None:
+        print("\n".join(gripper_lines(cfg.gripper)))
     print(f"safe state on error: {cfg.safety.safe_state}; watchdog {cfg.safety.watchdog:g} s")
     return 0
+
+
+def gripper_lines(g: GripperConfig) -> list[str]:
+    """The [gripper]: its servo, angles and current, then its finger joint and widths."""
+    speed = "" if g.max_velocity is None else f", vmax {g.max_velocity:.2f} rad/s"
+    lines = [
+        f"gripper: id {g.id} {g.servo}, open {g.open:+.4f} rad, closed {g.closed:+.4f} rad,"
+        f" grip current {g.current:.3f} A{speed}"
+    ]
+    if g.joint is not None:
+        widths = (
+            f": jaws {g.open_width:.4f} m open, {g.closed_width:.4f} m closed"
+            if g.has_width
+            else ""
+        )
+        lines.append(f"  finger joint {g.joint!r}{widths}")
+    return lines

@@ -8,20 +8,19 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
 from reachctl.controller.cli.args import (
     add_chain_arguments,
     add_json,
-    add_model_override,
+    add_model_or_config,
     add_motion_arguments,
     add_picture,
     add_q0,
-    servo_option,
+    add_servo_models,
+    model_or_config,
 )
 from reachctl.controller.cli.output import outcome_json, outcome_text
 from reachctl.controller.config.load import load_config
-from reachctl.controller.errors import InputError
 from reachctl.controller.ik import METHODS
 from reachctl.controller.ik.target import Target
 from reachctl.controller.motion.limits import DEFAULT_SERVO
@@ -41,9 +40,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         " joint limits and validate it in MuJoCo physics. Exit status 0 when it passes, 1 when"
         " the validation fails (reasons printed), 2 for bad input.",
     )
-    parser.add_argument("model", nargs="?", help="a bundled arm name, an MJCF or a URDF file")
-    parser.add_argument("--config", type=Path, help="an arm configuration (TOML) instead")
-    add_model_override(parser)
+    add_model_or_config(parser, "a bundled arm name, an MJCF or a URDF file")
     add_motion_arguments(parser)
     _add_rig_arguments(parser)
     for flag, name, metavar, what in (
@@ -81,23 +78,11 @@ def _add_rig_arguments(parser: argparse.ArgumentParser) -> None:
         "--rate", type=float, metavar="HZ", help="control rate (default: the config's, else 100)"
     )
     add_chain_arguments(parser, with_model=True)
-    parser.add_argument(
-        "--servo",
-        action="append",
-        metavar="MODEL|JOINT=MODEL",
-        help="with MODEL: the servo model of every joint, or of one joint (repeat the option;"
-        f" default {DEFAULT_SERVO}, said to be assumed)",
-    )
+    add_servo_models(parser, f"; default {DEFAULT_SERVO}, said to be assumed")
 
 
 def _rig(args: argparse.Namespace) -> Rig:
-    if (args.model is None) == (args.config is None):
-        raise InputError("give either MODEL or --config FILE")
-    if args.config is not None and (args.ee or args.base or args.servo):
-        raise InputError("--ee, --base and --servo come from the configuration with --config")
-    if args.config is None and args.config_model is not None:
-        raise InputError("--model PATH replaces the model of --config FILE; without one give MODEL")
-    default, joints = servo_option(args.servo)
+    default, joints = model_or_config(args)
     return load_rig(
         args.model,
         config=None if args.config is None else load_config(args.config, args.config_model),

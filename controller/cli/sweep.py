@@ -10,12 +10,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 from pathlib import Path
 
 from reachctl.controller.cli.args import add_executor, add_json, executor_from
-from reachctl.controller.cli.sweep_report import progress, sweep_json, sweep_text
-from reachctl.controller.cluster.work import execute
+from reachctl.controller.cli.sweep_report import run_chunks, sweep_json, sweep_text
 from reachctl.controller.sweep.design import load_sweep, sweep_work
 
 
@@ -47,29 +45,9 @@ def run(args: argparse.Namespace) -> int:
     sweep = load_sweep(args.sweep)
     results = args.results or Path(f"{args.sweep.stem}.results.jsonl")
     work = sweep_work(sweep)
-    executor = executor_from(args)
-    advance, close = progress(sum(work.sizes), "task", sweep.name)
-    started = time.perf_counter()
-    try:
-        done = execute(
-            work,
-            executor,
-            results=results,
-            resume=args.resume,
-            progress=lambda index, _rows: advance(work.sizes[index]),
-        )
-    finally:
-        close()
-    elapsed = time.perf_counter() - started
-    run_info = {
-        "executor": executor.name,
-        "workers": executor.workers,
-        "results": str(results),
-        "resumed": done.resumed,
-        "resumed_items": done.resumed_items,
-        "retried": done.tally.retried,
-        "failed": done.tally.failed,
-    }
-    summary = sweep_json(sweep, done.chunks, elapsed, run_info)
+    done, elapsed, run_info = run_chunks(
+        work, executor_from(args), "task", sweep.name, results=results, resume=args.resume
+    )
+    summary = sweep_json(sweep, done.chunks, elapsed, {**run_info, "results": str(results)})
     print(json.dumps(summary) if args.json else sweep_text(summary))
     return 1 if summary["errors"] else 0

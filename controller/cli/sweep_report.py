@@ -1,15 +1,20 @@
-"""The text and JSON of workspace maps and design sweeps, and their progress bar (tqdm, on a
-terminal only), as ``reachctl workspace`` and ``reachctl sweep`` print them (not a command)."""
+"""The text and JSON of workspace maps and design sweeps, and their run behind a progress bar
+(tqdm, on a terminal only), as ``reachctl workspace`` and ``reachctl sweep`` print them (not a
+command)."""
 
 from __future__ import annotations
 
 import sys
+import time
 from collections import Counter
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from reachctl.controller.cluster.executor import Executor
+from reachctl.controller.cluster.work import Done, Work, execute
 from reachctl.controller.sim.report import REASONS
 from reachctl.controller.sweep.design import Sweep
 from reachctl.controller.sweep.workspace import WorkspaceMap, WorkspaceSpec
@@ -30,6 +35,36 @@ def progress(total: int, unit: str, what: str) -> tuple[Callable[[int], None], C
         leave=True,
     )
     return bar.update, bar.close
+
+
+def run_chunks(
+    work: Work, executor: Executor, unit: str, what: str, *, results: Path | None, resume: bool
+) -> tuple[Done, float, dict[str, Any]]:
+    """Execute ``work`` on ``executor`` (cluster.work.execute) behind a progress bar of its
+    items (``unit``, labelled ``what``): what came back, the seconds it took, and the run's
+    facts (executor, workers, chunks resumed, retried and failed) as the summaries take them."""
+    advance, close = progress(sum(work.sizes), unit, what)
+    started = time.perf_counter()
+    try:
+        done = execute(
+            work,
+            executor,
+            results=results,
+            resume=resume,
+            progress=lambda index, _rows: advance(work.sizes[index]),
+        )
+    finally:
+        close()
+    elapsed = time.perf_counter() - started
+    run = {
+        "executor": executor.name,
+        "workers": executor.workers,
+        "resumed": done.resumed,
+        "resumed_items": done.resumed_items,
+        "retried": done.tally.retried,
+        "failed": done.tally.failed,
+    }
+    return done, elapsed, run
 
 
 def _span(values: np.ndarray) -> str:

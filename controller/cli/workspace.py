@@ -9,21 +9,20 @@ import argparse
 import json
 import re
 import sys
-import time
 from pathlib import Path
 
 from reachctl.controller.cli.args import (
     add_chain_arguments,
     add_executor,
     add_json,
-    add_model_override,
+    add_model_or_config,
     add_picture,
     add_quat,
+    add_servo_models,
     executor_from,
-    servo_option,
+    model_or_config,
 )
-from reachctl.controller.cli.sweep_report import progress, workspace_json, workspace_text
-from reachctl.controller.cluster.work import execute
+from reachctl.controller.cli.sweep_report import run_chunks, workspace_json, workspace_text
 from reachctl.controller.errors import InputError
 from reachctl.controller.sweep.grid import Grid
 from reachctl.controller.sweep.rigs import RigSpec
@@ -43,16 +42,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         " manipulability and joint-limit margin of each answer and, with --validate, the"
         " physics validation of the reach from home. Metres, radians, world frame.",
     )
-    parser.add_argument("model", nargs="?", help="a bundled arm name or an MJCF file")
-    parser.add_argument("--config", type=Path, help="an arm configuration (TOML) instead")
-    add_model_override(parser)
+    add_model_or_config(parser, "a bundled arm name or an MJCF file")
     add_chain_arguments(parser, with_model=True)
-    parser.add_argument(
-        "--servo",
-        action="append",
-        metavar="MODEL|JOINT=MODEL",
-        help="with MODEL: the servo model of every joint, or of one joint (repeat the option)",
-    )
+    add_servo_models(parser)
     parser.add_argument(
         "--grid",
         nargs=3,
@@ -86,13 +78,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _rig_spec(args: argparse.Namespace) -> RigSpec:
-    if (args.model is None) == (args.config is None):
-        raise InputError("give either MODEL or --config FILE")
-    if args.config is not None and (args.ee or args.base or args.servo):
-        raise InputError("--ee, --base and --servo come from the configuration with --config")
-    if args.config is None and args.config_model is not None:
-        raise InputError("--model PATH replaces the model of --config FILE; without one give MODEL")
-    default, joints = servo_option(args.servo)
+    default, joints = model_or_config(args)
     return RigSpec(
         model=args.model,
         config=None if args.config is None else str(args.config),
@@ -136,29 +122,10 @@ def run(args: argparse.Namespace) -> int:
     spec = WorkspaceSpec(rig_spec, grid, quat, args.validate, args.duration, args.seed, args.chunk)
     chunks_file = _check_outputs(args)
     executor = executor_from(args)
-    advance, close = progress(grid.size, "pt", rig.arm.name)
-    work = workspace_work(spec)
-    started = time.perf_counter()
-    try:
-        done = execute(
-            work,
-            executor,
-            results=chunks_file,
-            resume=args.resume,
-            progress=lambda index, _rows: advance(work.sizes[index]),
-        )
-    finally:
-        close()
-    elapsed = time.perf_counter() - started
+    done, elapsed, run_info = run_chunks(
+        workspace_work(spec), executor, "pt", rig.arm.name, results=chunks_file, resume=args.resume
+    )
     wmap = assemble(spec, done.chunks, rig.arm.joint_names)
-    run_info = {
-        "executor": executor.name,
-        "workers": executor.workers,
-        "resumed": done.resumed,
-        "resumed_items": done.resumed_items,
-        "retried": done.tally.retried,
-        "failed": done.tally.failed,
-    }
     summary = workspace_json(rig.arm.name, spec, wmap, elapsed, run_info)
     print(json.dumps(summary) if args.json else workspace_text(summary, wmap))
     sys.stdout.flush()

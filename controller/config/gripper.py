@@ -18,6 +18,7 @@ import mujoco
 from reachctl.controller.config.toml import TomlTable
 from reachctl.controller.errors import ConfigError
 from reachctl.controller.model.arm import Arm
+from reachctl.hw.driver.gripper import GripperSettings
 from reachctl.hw.driver.ticks import servo_range
 from reachctl.hw.dynamixel.grip import grip_effort
 from reachctl.hw.dynamixel.protocol import MAX_ID
@@ -39,17 +40,11 @@ GRIPPER_KEYS = (
 
 
 @dataclass(frozen=True)
-class GripperConfig:
-    """The gripper: servo ``id`` of model ``servo``; angles in rad, current in A, widths in m."""
+class GripperConfig(GripperSettings):
+    """The gripper: its servo as the driver takes it (hw.driver.gripper.GripperSettings: ``id``,
+    model ``servo``, mounting, angles in rad, current in A), the model's finger joint and the
+    jaw openings in m."""
 
-    id: int
-    servo: str
-    open: float
-    closed: float
-    current: float
-    zero: int = 2048
-    direction: int = 1
-    max_velocity: float | None = None
     joint: str | None = None
     open_width: float | None = None
     closed_width: float | None = None

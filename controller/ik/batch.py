@@ -3,9 +3,9 @@
 The same compiled solve as :func:`ik.solve` with method "dls" (:mod:`ik.kernel.dls`: the LM
 core of :mod:`ik.lm`, box-constrained steps, restarts from the atlas, then uniform draws), run
 for every target in one kernel call that spreads the targets over numba's threads
-(``numba.get_num_threads()``, one work buffer each). There is no time limit; ``max_iter`` caps
-the steps per target. Target i's restarts are seeded by ``seed`` and i: the results do not
-depend on the number of threads.
+(``numba.get_num_threads()``, one work buffer each) in chunks of CHUNK targets. There is no
+time limit; ``max_iter`` caps the steps per target. Target i's restarts are seeded by ``seed``
+and i: the results do not depend on the number of threads.
 """
 
 from __future__ import annotations
@@ -17,12 +17,14 @@ import numpy as np
 
 from reachctl.controller.errors import InputError
 from reachctl.controller.ik import packed as pk
-from reachctl.controller.ik.reach import reach
 from reachctl.controller.ik.target import STATUSES, Budget, Status
 from reachctl.controller.model.arm import Arm
 
 MAX_ITER = 200
 """Default cap on the steps tried per target, over all restarts."""
+CHUNK = 16
+"""Targets a thread takes at a time: threads that come free take the next chunk, so that a
+thread slowed by other work on its core does not hold up the batch."""
 
 
 @dataclass(frozen=True)
@@ -109,17 +111,15 @@ def solve_batch(
     settings = np.zeros(pk.TARGET)
     budget = Budget(pos_tol, rot_tol, max_iter, math.inf, 0 if seed is None else seed)
     fill(settings, budget, tq is not None)
-    bounds = reach(arm)
-    dist = np.linalg.norm(tp - bounds.root, axis=1)
     par = np.empty((n, pk.parameters(dof)))
-    par[:, : pk.TARGET] = settings
-    par[:, pk.UNREACHABLE] = (dist > bounds.outer + pos_tol) | (dist < bounds.inner - pos_tol)
+    par[:, : pk.TARGET] = settings  # the kernel tests the reach's bounds
     par[:, pk.TARGET : pk.TARGET + 3] = tp
     par[:, pk.TARGET + 3 : pk.TARGET + 7] = pk.NO_ROTATION if tq is None else tq
     par[:, pk.TARGET + 7 :] = q
-    lanes = max(1, min(numba.get_num_threads(), n))
     out = np.zeros((n, dof + pk.RESULT_SIZE))
-    solve_many(p.frames, p.joints, p.atlas, np.zeros((lanes, p.work.size)), par, out)
+    work = np.zeros((numba.get_num_threads(), p.work.size))
+    with numba.parallel_chunksize(CHUNK):  # handed out as threads come free
+        solve_many(p.chain, work, par, out)
     return BatchResult(
         q=out[:, :dof].copy(),
         status=out[:, dof].astype(np.int8),

@@ -13,14 +13,13 @@ draws (seeded, so results repeat).
 
 from __future__ import annotations
 
-from time import perf_counter
-
 import numpy as np
 
 from reachctl.controller.ik import packed as pk
+from reachctl.controller.ik.call import call
 from reachctl.controller.ik.kernel.dls import solve
 from reachctl.controller.ik.lm import LAMBDA_START
-from reachctl.controller.ik.target import STATUSES, Budget, IKResult, Target
+from reachctl.controller.ik.target import Budget, IKResult, Target
 from reachctl.controller.model.arm import Arm
 
 MAX_ITER = 5000
@@ -49,7 +48,7 @@ def fill(par: np.ndarray, budget: Budget, full: bool, null_gain: float = NULL_GA
     pos_tol, rot_tol, max_iter, time_limit, seed, unreachable, _ = budget
     par[: pk.TARGET] = (pos_tol, rot_tol, time_limit, max_iter, seed, unreachable, full,
                         null_gain, DESCENT_STEPS, LAMBDA_START, ATLAS_RESTARTS, FACE_TARGET,
-                        0.0, 0.0, 0.0, 0.0, 0.0)  # fmt: skip
+                        0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # fmt: skip
 
 
 def solve_dls(
@@ -68,20 +67,11 @@ def solve_dls(
     settings = (budget, full, null_gain)
     if p.settings[0] != settings:  # the same as the last solve's, as a control loop asks
         fill(p.params, budget, full, null_gain)
-        p.settings[0] = settings
+        p.settings[:] = settings, None, False
     hist = np.zeros(min(2 * budget.max_iter + 2, HISTORY_CAP)) if budget.record else p.history
-    pk.place(p.params, target.pos, target.quat, q0)
-    start = perf_counter()
-    solve(p.frames, p.joints, p.atlas, p.work, p.params, p.out, hist)
-    elapsed = perf_counter() - start
-    n = p.dof
-    status, iterations, pos_err, rot_err, recorded = p.out.tolist()[n:]
-    return IKResult.made(
-        p.out[:n].copy(),
-        STATUSES[int(status)],
-        int(iterations),
-        (pos_err, rot_err),
-        elapsed,
-        "dls",
-        tuple(hist[: int(recorded)].tolist()) if budget.record else (),
-    )
+    return call(arm, p, solve, "dls", target, q0, hist)
+
+
+def quick(arm: Arm, p: pk.Packed, target: Target, q0: object) -> IKResult:
+    """A dls solve with the settings already in ``p.params`` (:func:`ik.solve.solve`)."""
+    return call(arm, p, solve, "dls", target, p.mid if q0 is None else q0, p.history)

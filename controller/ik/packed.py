@@ -18,6 +18,7 @@ import numpy as np
 
 from reachctl.controller.ik.atlas import atlas
 from reachctl.controller.ik.memo import per_arm
+from reachctl.controller.ik.reach import reach
 from reachctl.controller.ik.wrap import wrapping
 from reachctl.controller.model.arm import Arm
 
@@ -41,7 +42,8 @@ POS_TOL, ROT_TOL, TIME_LIMIT, MAX_ITER, SEED = 0, 1, 2, 3, 4
 """Entries of a solve's parameters (float64): tolerances (m, rad), seconds (inf: none), the
 iteration cap and the seed of the restarts."""
 UNREACHABLE, FULL = 5, 6
-"""1 when the target is known to be out of reach; 1 for a target with orientation."""
+"""1 when the target is known to be out of reach (the kernels add the test of the reach's
+bounds themselves, :func:`ik.kernel.dls.beyond`); 1 for a target with orientation."""
 NULL_GAIN, DESCENT_STEPS, LAMBDA_START, ATLAS_RESTARTS, FACE_TARGET = 7, 8, 9, 10, 11
 """dls: the pull's gain, steps per descent, λ at a descent's start, restarts from the atlas,
 the first joint's least turn to face the target (0: none)."""
@@ -50,9 +52,12 @@ WEIGHT, END_WEIGHT, STALL_RATIO = 12, 13, 14
 of the run of passes."""
 PATIENT_ERROR, PATIENT_RATIO = 15, 16
 """The stall test's patience: below this error (m, rad) the run restarts only below that gain."""
-TARGET = 17
-"""From here: the target position (3, m), orientation (4, w x y z; the identity for a position
-target) and the start configuration (dof)."""
+METHOD = 17
+"""ccd and fabrik: which of the two (:data:`ik.kernel.passes.CCD`, ``FABRIK``)."""
+TARGET = 18
+"""From here (solve_batch's rows; a single solve is handed these as arrays of their own): the
+target position (3, m), orientation (4, w x y z; the identity for a position target) and the
+start configuration (dof)."""
 
 
 def parameters(dof: int) -> int:
@@ -60,47 +65,64 @@ def parameters(dof: int) -> int:
     return TARGET + 7 + dof
 
 
-def place(par: np.ndarray, pos: np.ndarray, quat: np.ndarray | None, q0: np.ndarray) -> None:
-    """Write a target (position, orientation or None) and a start into parameters ``par``."""
-    par[TARGET : TARGET + 3] = pos
-    par[TARGET + 3 : TARGET + 7] = NO_ROTATION if quat is None else quat
-    par[TARGET + 7 :] = q0
-
-
 NO_ROTATION = (1.0, 0.0, 0.0, 0.0)
 """The orientation written for a target without one."""
 
 
-RESULT_SIZE = 5
+RESULT_SIZE = 6
 """A solve's result row, after its configuration in the kernel's output: status code,
-iterations, position error (m), orientation error (rad), entries of the history written."""
+iterations, position error (m), orientation error (rad), entries of the history written,
+seconds spent."""
+BAD_INPUT = -1
+"""The status code of a single solve whose start is not finite or whose arrays have the wrong
+lengths (nothing is solved)."""
+HEADER = 4
+"""``chain`` starts with the dof, the atlas's rows and the reach's outer and inner bounds (m,
+:class:`ik.reach.Reach`), then holds frames, joints, atlas, parameters, output and work, in
+that order (:func:`ik.kernel.work.unpack`)."""
 
 
 def work_size(dof: int, atlas_size: int) -> int:
     """Length of the float64 work buffer of one solve (:func:`ik.kernel.work.carve`)."""
-    return 52 * dof + 6 * dof * dof + atlas_size + 96
+    return 68 * dof + 6 * dof * dof + atlas_size + 108
+
+
+def chain_size(dof: int, atlas_size: int) -> int:
+    """Length of ``Packed.chain``."""
+    tables = (dof + 1) * 12 + dof * JOINT_COLUMNS + atlas_size * (dof + 7)
+    return HEADER + tables + parameters(dof) + dof + RESULT_SIZE + work_size(dof, atlas_size)
 
 
 @dataclass(frozen=True, eq=False)
 class Packed:
     """One arm's chain as the kernels read it, with the buffers of a single solve (shared by
-    the arm's single solves: one thread at a time; solve_batch has buffers of its own)."""
+    the arm's single solves: one thread at a time; solve_batch has buffers of its own). The
+    tables and buffers are views into ``chain``, the one array a single solve's kernel takes."""
 
     dof: int
+    chain: np.ndarray
+    """(:func:`chain_size`,) float64: the header, then every table and buffer below."""
     frames: np.ndarray
     joints: np.ndarray
     atlas: np.ndarray
-    work: np.ndarray
-    """(work_size,) float64 scratch of one solve."""
+    params: np.ndarray
+    """(:func:`parameters`,) the last single solve's settings (its target and start are
+    handed to the kernel apart)."""
     out: np.ndarray
     """(dof + RESULT_SIZE,) the last single solve's configuration and result row."""
+    answer: np.ndarray
+    row: np.ndarray
+    """Views of ``out``: the configuration (dof,) and the result row (RESULT_SIZE,)."""
+    work: np.ndarray
+    """(work_size,) float64 scratch of one solve."""
     history: np.ndarray
     """(0,) placeholder passed when no history is recorded."""
-    params: np.ndarray
-    """(:func:`parameters`,) the last single solve's parameters."""
+    mid: np.ndarray
+    """(dof,) mid-range, the default start."""
     settings: list[object]
-    """[what the settings in ``params`` were made from], so that a solve with the same ones
-    does not write them again."""
+    """[what the settings in ``params`` were made from, the solve that reads them, whether the
+    arm is planar], so that a solve with the same ones does not check and write them again
+    (:func:`ik.solve.solve`)."""
 
 
 def _frames(arm: Arm) -> np.ndarray:
@@ -127,17 +149,34 @@ def _joints(arm: Arm) -> np.ndarray:
 
 def _build(arm: Arm) -> Packed:
     book = atlas(arm)
-    table = np.ascontiguousarray(np.hstack([book.q, book.pos, book.quat]))
+    table = np.hstack([book.q, book.pos, book.quat])
+    dof, rows = arm.dof, table.shape[0]
+    chain = np.zeros(chain_size(dof, rows))
+    bounds = reach(arm)
+    chain[:HEADER] = dof, rows, bounds.outer, bounds.inner
+    parts, at = [], HEADER
+    for size in (12 * (dof + 1), JOINT_COLUMNS * dof, table.size, parameters(dof),
+                 dof + RESULT_SIZE, work_size(dof, rows)):  # fmt: skip
+        parts.append(chain[at : at + size])
+        at += size
+    frames, joints, atlas_, params, out, work = parts
+    frames[:] = _frames(arm).ravel()
+    joints[:] = _joints(arm).ravel()
+    atlas_[:] = table.ravel()
     packed = Packed(
-        dof=arm.dof,
-        frames=_frames(arm),
-        joints=_joints(arm),
-        atlas=table,
-        work=np.zeros(work_size(arm.dof, table.shape[0])),
-        out=np.zeros(arm.dof + RESULT_SIZE),
+        dof=dof,
+        chain=chain,
+        frames=frames.reshape(dof + 1, 12),
+        joints=joints.reshape(dof, JOINT_COLUMNS),
+        atlas=atlas_.reshape(rows, dof + 7),
+        params=params,
+        out=out,
+        answer=out[:dof],
+        row=out[dof:],
+        work=work,
         history=np.zeros(0),
-        params=np.zeros(parameters(arm.dof)),
-        settings=[None],
+        mid=np.array(arm.mid, dtype=float),
+        settings=[None, None, False],
     )
     for table_ in (packed.frames, packed.joints, packed.atlas):
         table_.setflags(write=False)
@@ -146,3 +185,9 @@ def _build(arm: Arm) -> Packed:
 
 packed = per_arm(_build)
 """``packed(arm)``: the arm's Packed chain, built on first use."""
+
+
+def built(arm: Arm) -> Packed | None:
+    """The arm's Packed chain if it has been built, else None (nothing is built)."""
+    value = arm.memo.get(_build)
+    return value if isinstance(value, Packed) else None

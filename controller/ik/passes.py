@@ -11,15 +11,15 @@ unless the target is known to be out of reach: then the closest pose is wanted.
 
 from __future__ import annotations
 
-from time import perf_counter
 from typing import NamedTuple
 
 import numpy as np
 
 from reachctl.controller.ik import packed as pk
+from reachctl.controller.ik.call import call
 from reachctl.controller.ik.dls import HISTORY_CAP
 from reachctl.controller.ik.kernel.passes import CCD, FABRIK, solve_passes
-from reachctl.controller.ik.target import STATUSES, Budget, IKResult, Target
+from reachctl.controller.ik.target import Budget, IKResult, Target
 from reachctl.controller.model.arm import Arm
 
 METHOD_CODES = {"ccd": CCD, "fabrik": FABRIK}
@@ -53,24 +53,16 @@ def run(
     orientation terms, ``end_weight`` the end effector in FABRIK's fits."""
     p = pk.packed(arm)
     full = target.quat is not None
-    par = p.params
     pos_tol, rot_tol, max_iter, time_limit, seed, unreachable, _ = budget
-    p.settings[0] = None
-    par[: pk.TARGET] = (pos_tol, rot_tol, time_limit, max_iter, seed, unreachable, full,
-                        0.0, 0.0, 0.0, atlas_restarts, 0.0, weight, end_weight, *stall)  # fmt: skip
+    p.settings[:] = None, None, False
+    p.params[: pk.TARGET] = (pos_tol, rot_tol, time_limit, max_iter, seed, unreachable, full,
+                             0.0, 0.0, 0.0, atlas_restarts, 0.0, weight, end_weight, *stall,
+                             METHOD_CODES[method])  # fmt: skip
     hist = np.zeros(min(2 * budget.max_iter + 2, HISTORY_CAP)) if budget.record else p.history
-    pk.place(par, target.pos, target.quat, q0)  # the kernel clips the start
-    start = perf_counter()
-    solve_passes(p.frames, p.joints, p.atlas, p.work, par, p.out, hist, METHOD_CODES[method])
-    elapsed = perf_counter() - start
-    n = p.dof
-    status, iterations, pos_err, rot_err, recorded = p.out.tolist()[n:]
-    return IKResult.made(
-        p.out[:n].copy(),
-        STATUSES[int(status)],
-        int(iterations),
-        (pos_err, rot_err),
-        elapsed,
-        method,
-        tuple(hist[: int(recorded)].tolist()) if budget.record else (),
-    )
+    return call(arm, p, solve_passes, method, target, q0, hist)  # the kernel clips the start
+
+
+def quick(arm: Arm, p: pk.Packed, target: Target, q0: object) -> IKResult:
+    """A CCD or FABRIK solve with the settings already in ``p.params`` (:func:`ik.solve.solve`)."""
+    method = "ccd" if p.params[pk.METHOD] == CCD else "fabrik"
+    return call(arm, p, solve_passes, method, target, p.mid if q0 is None else q0, p.history)

@@ -10,7 +10,7 @@ import numpy as np
 from reachctl.controller.errors import InputError
 from reachctl.controller.ik import analytic
 from reachctl.controller.ik.memo import per_arm
-from reachctl.controller.ik.packed import packed
+from reachctl.controller.ik.packed import UNREACHABLE, built, packed
 from reachctl.controller.ik.reach import reach
 from reachctl.controller.ik.target import Budget, IKResult, Target
 from reachctl.controller.model.arm import Arm
@@ -19,6 +19,8 @@ METHODS = ("analytic", "ccd", "fabrik", "dls", "auto")
 
 _SOLVERS: dict[str, tuple[Callable[..., IKResult], int]] = {}
 """name: (solver, its default iteration cap), filled on the first solve (:func:`_solvers`)."""
+_QUICK: dict[str, Callable[..., IKResult]] = {}
+"""name: the solve of a compiled method with the settings already in the packed chain."""
 
 
 def _solvers() -> dict[str, tuple[Callable[..., IKResult], int]]:
@@ -26,7 +28,7 @@ def _solvers() -> dict[str, tuple[Callable[..., IKResult], int]]:
     compiles, the first time) on import: they are imported here, on the first solve, so that
     commands that do not solve never load them."""
     if not _SOLVERS:
-        from reachctl.controller.ik import ccd, dls, fabrik
+        from reachctl.controller.ik import ccd, dls, fabrik, passes
 
         _SOLVERS.update(
             analytic=(analytic.solve_analytic, 1),
@@ -34,6 +36,7 @@ def _solvers() -> dict[str, tuple[Callable[..., IKResult], int]]:
             fabrik=(fabrik.solve_fabrik, fabrik.MAX_ITER),
             dls=(dls.solve_dls, dls.MAX_ITER),
         )
+        _QUICK.update(ccd=passes.quick, fabrik=passes.quick, dls=dls.quick)
     return _SOLVERS
 
 
@@ -102,6 +105,20 @@ def solve(
     not converging is a status, never an exception.
     """
     tgt = Target.coerce(target)
+    p = None if record else built(arm)
+    key = (method, pos_tol, rot_tol, max_iter, time_limit, seed, tgt.quat is None)
+    if p is not None and p.settings[0] == key:  # checked and written by an earlier solve
+        _, quick, planar = p.settings
+        if planar:  # the kernel tests the reach's bounds, not the plane
+            p.params[UNREACHABLE] = reach(arm).unreachable_reason(tgt, pos_tol, rot_tol) is not None
+        return quick(arm, p, tgt, q0)
+    return _solve(arm, tgt, q0, method, key, record)
+
+
+def _solve(arm: Arm, tgt: Target, q0: object, method: str, key: tuple, record: bool) -> IKResult:
+    """:func:`solve` with every argument checked (``key``: the settings, see there). A solve by
+    one compiled method leaves its settings in the packed chain, and ``key`` with them."""
+    _, pos_tol, rot_tol, max_iter, time_limit, seed, _ = key
     start = _mid_range(arm) if q0 is None else arm.check_q(q0)  # each solver clips it
     check_method(arm, method)
     pos_tol = _tolerance(pos_tol, "pos_tol")
@@ -130,4 +147,9 @@ def solve(
         result = solver(arm, tgt, start, budget)
         if result.converged:
             break
+    if len(methods) == 1 and methods[0] in _QUICK and not record:
+        p = packed(arm)
+        planar = reach(arm).plane_axis is not None
+        p.settings[:] = key, _QUICK[methods[0]], planar
+        p.params[UNREACHABLE] = planar and unreachable
     return result

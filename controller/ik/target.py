@@ -48,8 +48,9 @@ MAX_COORDINATE = 1e3
 
 
 def _vector(value: object, size: int, what: str) -> np.ndarray:
+    """``value`` as a new float64 array of ``size`` finite numbers."""
     try:
-        arr = np.asarray(value, dtype=float)
+        arr = np.array(value, dtype=float)
     except (TypeError, ValueError):
         raise InputError(f"{what} must be {size} numbers, got {value!r}") from None
     if arr.shape != (size,):

@@ -25,6 +25,7 @@ from reachctl.controller.motion.trajectory import (
     check_rate,
     joint_trajectory,
     sample_times,
+    sampled,
     unit_profile,
 )
 
@@ -107,19 +108,6 @@ def _jump_problem(q: np.ndarray, line: _Samples, k: int, length: float, limits: 
         f" and {line.times[k + 1]:.2f} s ({100 * line.s[k]:.0f}% of the line,"
         f" {1e3 * length * line.s[k]:.0f} mm along it, pos {np.round(line.pos[k], 4).tolist()})"
     )
-
-
-def _timed(q: np.ndarray, times: np.ndarray, limits: JointLimits) -> tuple[Trajectory, float]:
-    """The sampled path with finite-difference rates, and how far (×) they exceed the limits."""
-    qd = np.gradient(q, times, axis=0)
-    qd[[0, -1]] = 0.0
-    qdd = np.gradient(qd, times, axis=0)
-    qdd[[0, -1]] = 0.0
-    stretch = max(
-        float(np.max(np.abs(qd) / limits.max_velocity)),
-        math.sqrt(float(np.max(np.abs(qdd) / limits.max_acceleration))),
-    )
-    return Trajectory(times, q, qd, qdd), stretch
 
 
 def cartesian_line(
@@ -208,7 +196,7 @@ def _line_pass(
         return LinePlan(
             None, _jump_problem(q, line, k, length, limits), float(line.s[k])
         ), duration_try
-    trajectory, stretch = _timed(q, line.times, limits)
+    trajectory, stretch = sampled(q, line.times, limits)
     if duration is not None:
         if stretch > 1.0 + 1e-9:
             raise InputError(

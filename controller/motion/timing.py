@@ -19,7 +19,13 @@ import numpy as np
 
 from reachctl.controller.errors import InputError
 from reachctl.controller.motion.limits import JointLimits
-from reachctl.controller.motion.trajectory import Trajectory, check_rate, hold, sample_times
+from reachctl.controller.motion.trajectory import (
+    Trajectory,
+    check_rate,
+    hold,
+    sample_times,
+    sampled,
+)
 
 ACCEL_SHARE = 0.5
 """The part of each joint's acceleration limit left for the path's curvature (the rest for
@@ -115,21 +121,6 @@ def _parameter(v: np.ndarray, rate: float) -> np.ndarray:
     return np.minimum(k + v[k] * tau + 0.5 * accel * tau**2, len(v) - 1.0)
 
 
-def _excess(q: np.ndarray, rate: float, limits: JointLimits) -> tuple[Trajectory, float]:
-    """The samples as a trajectory with finite-difference rates, and how far (×) its speeds
-    would have to drop for them to hold the limits."""
-    times = np.arange(len(q)) / rate
-    qd = np.gradient(q, times, axis=0)
-    qd[[0, -1]] = 0.0
-    qdd = np.gradient(qd, times, axis=0)
-    qdd[[0, -1]] = 0.0
-    excess = max(
-        float(np.max(np.abs(qd) / limits.max_velocity)),
-        math.sqrt(float(np.max(np.abs(qdd) / limits.max_acceleration))),
-    )
-    return Trajectory(times, q, qd, qdd), excess
-
-
 def time_path(q: object, period: float, limits: JointLimits, *, rate: float) -> TimedPath:
     """The joint path through the samples ``q`` (M, dof), captured ``period`` s apart, timed
     within ``limits`` and sampled at ``rate`` Hz (see the module docstring)."""
@@ -151,7 +142,8 @@ def time_path(q: object, period: float, limits: JointLimits, *, rate: float) -> 
     slowdown = 1.0 / (period * cap)
     for _ in range(PASSES):
         u = _parameter(_speeds(cap, accel), rate)
-        trajectory, excess = _excess(hermite(samples, u), rate, limits)
+        points = hermite(samples, u)
+        trajectory, excess = sampled(points, np.arange(len(points)) / rate, limits)
         if excess <= 1.0:
             break
         cap, accel = cap * (MARGIN / excess), accel * (MARGIN / excess) ** 2

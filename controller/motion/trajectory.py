@@ -252,3 +252,17 @@ def hold(q: np.ndarray, duration: float, rate: float) -> Trajectory:
     rows = np.broadcast_to(q, (len(times), len(q)))
     zeros = np.zeros_like(rows)
     return Trajectory(times, rows, zeros, zeros)
+
+
+def sampled(q: np.ndarray, times: np.ndarray, limits: JointLimits) -> tuple[Trajectory, float]:
+    """The samples ``q`` at ``times`` as a trajectory with finite-difference rates (at rest at
+    both ends), and how far (×) its speeds would have to drop for them to hold ``limits``."""
+    qd = np.gradient(q, times, axis=0)
+    qd[[0, -1]] = 0.0
+    qdd = np.gradient(qd, times, axis=0)
+    qdd[[0, -1]] = 0.0
+    excess = max(
+        float(np.max(np.abs(qd) / limits.max_velocity)),
+        math.sqrt(float(np.max(np.abs(qdd) / limits.max_acceleration))),
+    )
+    return Trajectory(times, q, qd, qdd), excess

@@ -9,19 +9,12 @@ from pathlib import Path
 from typing import Any
 
 from reachctl.controller.pipeline.follow import FollowOutcome
-from reachctl.controller.sim.render import RenderError
+from reachctl.controller.sim.render import pyplot, save_verdict_figure
 
 
 def plot_follow(outcome: FollowOutcome, path: str | Path, *, title: str = "") -> Path:
     """Write the plot of ``outcome`` to ``path`` (PNG)."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        raise RenderError("--plot needs matplotlib: pip install 'reachctl[plot]'") from None
-    fig = plt.figure(figsize=(10, 7))
+    fig = pyplot().figure(figsize=(10, 7))
     top, side = fig.add_subplot(2, 2, 1), fig.add_subplot(2, 2, 2)
     error = fig.add_subplot(2, 1, 2)
     for axis, (i, j), label in ((top, (0, 1), "from above"), (side, (0, 2), "from the side")):
@@ -36,13 +29,7 @@ def plot_follow(outcome: FollowOutcome, path: str | Path, *, title: str = "") ->
     error.set_ylabel("tracking error (mm)")
     error.grid(alpha=0.3)
     error.legend(loc="upper right", fontsize="small")
-    verdict = "PASS" if outcome.ok else "FAIL: " + ", ".join(outcome.reach.report.reasons)
-    fig.suptitle(f"{title}  {verdict}".strip())
-    fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    return save_verdict_figure(fig, path, title, outcome.reach.report)
 
 
 def _paths(axis: Any, outcome: FollowOutcome, i: int, j: int) -> None:

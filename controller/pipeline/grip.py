@@ -55,17 +55,7 @@ def gripper_of(config: ArmConfig) -> GripperConfig:
 def gripper_settings(config: ArmConfig, current: float | None = None) -> GripperSettings:
     """The driver's settings of the configuration's gripper (``current`` A overrides)."""
     g = gripper_of(config)
-    amperes = g.current if current is None else current
-    return GripperSettings(
-        id=g.id,
-        servo=g.servo,
-        open=g.open,
-        closed=g.closed,
-        current=amperes,
-        zero=g.zero,
-        direction=g.direction,
-        max_velocity=g.max_velocity,
-    )
+    return g if current is None else dataclasses.replace(g, current=current)
 
 
 def grip_goal(
@@ -136,7 +126,7 @@ def emulated_gripper(
     offset = (g.zero - ZERO_PULSE) * spec.rad_per_tick
     position = ZERO_PULSE + (shaft + offset) / spec.rad_per_tick
     setup = ServoSetup(g.id, g.servo, position=round(position))
-    closing = g.direction * (1 if g.closed > g.open else -1)
+    closing = g.direction * g.closing
     at = None if touch is None else g.direction * touch + offset
     return setup, Jaws(spec, shaft + offset, at, closing)
 

@@ -18,6 +18,7 @@ import sys
 import tempfile
 import zlib
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -34,6 +35,8 @@ CAMERA_DISTANCE = 1.1
 """Camera distance in units of the model's extent."""
 RENDER_TIMEOUT = 120.0
 """Seconds a render may take before it counts as failed."""
+DPI = 100
+"""Dots per inch of the plots."""
 
 
 class RenderError(ReachctlError):
@@ -187,6 +190,37 @@ def _render_child(request_file: str) -> None:
     write_png(Path(request["out"]), pixels)
 
 
+def pyplot() -> Any:
+    """matplotlib.pyplot, drawing off screen (Agg); RenderError without matplotlib."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise RenderError("--plot needs matplotlib: pip install 'reachctl[plot]'") from None
+    return plt
+
+
+def save_figure(fig: Any, path: str | Path) -> Path:
+    """Write ``fig`` to ``path`` (PNG, DPI dots per inch) and close it."""
+    out = Path(path)
+    try:
+        fig.savefig(out, dpi=DPI)
+    finally:
+        pyplot().close(fig)
+    return out
+
+
+def save_verdict_figure(fig: Any, path: str | Path, title: str, report: Report) -> Path:
+    """Title ``fig`` with ``title`` and the validation's verdict (PASS, or FAIL and the
+    reasons), lay it out and write it to ``path`` (save_figure)."""
+    verdict = "PASS" if report.ok else "FAIL: " + ", ".join(report.reasons)
+    fig.suptitle(f"{title}  {verdict}".strip())
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
 def plot_run(
     report: Report, path: str | Path, *, title: str = "", pos_tol: float | None = None
 ) -> Path:
@@ -196,13 +230,7 @@ def plot_run(
     """
     if report.trace is None:
         raise RenderError("the report has no trace: validate with keep_trace=True to plot it")
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        raise RenderError("--plot needs matplotlib: pip install 'reachctl[plot]'") from None
+    plt = pyplot()
     trace = report.trace
     fig, (top, bottom) = plt.subplots(
         2, 1, figsize=(9, 7), sharex=True, gridspec_kw={"height_ratios": [3, 2]}
@@ -227,13 +255,7 @@ def plot_run(
         axis.axvline(trace.motion_end, color="0.5", linewidth=0.8)
         axis.grid(alpha=0.3)
     bottom.legend(loc="upper right", fontsize="small")
-    verdict = "PASS" if report.ok else "FAIL: " + ", ".join(report.reasons)
-    fig.suptitle(f"{title}  {verdict}".strip())
-    fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
-    return out
+    return save_verdict_figure(fig, path, title, report)
 
 
 if __name__ == "__main__":

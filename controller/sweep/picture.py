@@ -9,13 +9,13 @@ from typing import Any
 
 import numpy as np
 
-from reachctl.controller.errors import InputError, ReachctlError
+from reachctl.controller.errors import InputError
+from reachctl.controller.sim.render import DPI, pyplot, save_figure
 from reachctl.controller.sweep.workspace import WorkspaceMap
 
 UNREACHED = (0.85, 0.85, 0.85)
 """The colour of a point IK did not reach."""
 MAX_SLICES = 6
-DPI = 100
 
 
 def slice_axis(shape: tuple[int, ...]) -> int:
@@ -23,20 +23,9 @@ def slice_axis(shape: tuple[int, ...]) -> int:
     return next((k for k, n in enumerate(shape) if n == 1), 2)
 
 
-def _pyplot() -> Any:
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        raise ReachctlError("--plot needs matplotlib: pip install 'reachctl[plot]'") from None
-    return plt
-
-
 def map_figure(wmap: WorkspaceMap, title: str) -> Any:
     """The figure of ``wmap``: up to MAX_SLICES slices side by side and a colour bar."""
-    plt = _pyplot()
+    plt = pyplot()
     shape = tuple(int(n) for n in wmap.shape)
     cut = slice_axis(shape)
     rows, cols = [k for k in range(3) if k != cut]
@@ -93,11 +82,8 @@ def map_figure(wmap: WorkspaceMap, title: str) -> Any:
 
 def save_map_picture(wmap: WorkspaceMap, path: Path, title: str) -> None:
     """Write the figure of ``wmap`` to ``path`` (PNG)."""
-    plt = _pyplot()
     fig = map_figure(wmap, title)
     try:
-        fig.savefig(path, dpi=DPI)
+        save_figure(fig, path)
     except OSError as exc:
         raise InputError(f"{path}: {exc.strerror or exc}") from None
-    finally:
-        plt.close(fig)

@@ -80,7 +80,7 @@ class GripperSettings:
         """+1 when closing turns the servo positive, else -1."""
         return 1 if self.closed > self.open else -1
 
-    def joint(self) -> JointSettings:
+    def bus_joint(self) -> JointSettings:
         """The gripper as the bus takes a joint: its travel from open to closed."""
         velocity = self.max_velocity or servo_spec(self.servo).max_velocity
         return JointSettings(
@@ -132,7 +132,7 @@ def grip(
     def keep(q: np.ndarray) -> np.ndarray:
         return np.array([goal]) if held["goal"] else q
 
-    bus = DynamixelBus([gripper.joint()], settings, feedforward=keep, notify=notify)
+    bus = DynamixelBus([gripper.bus_joint()], settings, feedforward=keep, notify=notify)
     with bus:
         bus.write_limit(gripper.id, effort.item, effort.raw(gripper.current))
         bus.enable()

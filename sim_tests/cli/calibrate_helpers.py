@@ -1,13 +1,16 @@
 """Shared by the calibration tests: servos mounted at random, and the hand's script that walks
 an arm through ``reachctl calibrate``'s steps (the reference pose, then each joint to its
-positive and its negative end)."""
+positive and its negative end), and the check that a bad file is refused."""
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
+import pytest
 
+from reachctl.controller.cli.main import main
 from reachctl.controller.config.schema import ArmConfig
 from reachctl.hw.emulator.hand import Track
 from reachctl.hw.emulator.mounting import Mount
@@ -20,6 +23,18 @@ DWELL = 1.0
 """Seconds the hand holds each end."""
 INSIDE = 0.03
 """rad: how far inside the model's limits the hand stops (the arm's end stops)."""
+
+
+def assert_refused(
+    capsys: pytest.CaptureFixture[str], argv: list[str], config: Path, bad: Path, problem: str
+) -> None:
+    """``reachctl ARGV`` exits 2 with one line that names ``bad`` and says ``problem``, and
+    leaves the configuration file ``config`` as it was."""
+    before = config.read_bytes()
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and problem in err and str(bad) in err
+    assert config.read_bytes() == before
 
 
 def random_mounts(config: ArmConfig, seed: int) -> dict[int, Mount]:

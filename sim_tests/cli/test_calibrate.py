@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from reachctl.controller.cli.main import main
 from reachctl.controller.config.load import load_config
 from reachctl.controller.model.kinematics import forward
 from reachctl.controller.pipeline.bus import emulated_servos
@@ -28,11 +27,12 @@ from reachctl.hw.emulator.hand import HandPlant
 from reachctl.hw.emulator.pty import emulated_bus
 from sim_tests.cli.calibrate_helpers import (
     ANSWERS,
+    assert_refused,
     calibration_tracks,
     ends,
     random_mounts,
 )
-from sim_tests.hw.bus_helpers import config_file, setups
+from sim_tests.hw.bus_helpers import config_file, setups, torque_enabled
 from sim_tests.hw.emulator.helpers import TORQUE_ENABLE, sdk_port
 
 TARGET = (0.2, 0.05, 0.12)
@@ -158,6 +158,13 @@ def _prompt(lines: queue.Queue[str], timeout: float = 30.0) -> str | None:
     return text
 
 
+def _stderr_at_end(child: subprocess.Popen[str]) -> str:
+    """All the child's stderr, once it has ended (within 30 s)."""
+    err = child.stderr.read() if child.stderr else ""
+    child.wait(timeout=30)
+    return err
+
+
 def test_a_joint_that_did_not_move_is_refused_interactively(tmp_path: Path) -> None:
     """Enter pressed on stdin at each prompt while the hand leaves joint3 where it is."""
     path = config_file(tmp_path, "desk4")
@@ -187,11 +194,10 @@ def test_a_joint_that_did_not_move_is_refused_interactively(tmp_path: Path) -> N
                 time.sleep(0.6)
                 child.stdin.write("\n")
                 child.stdin.flush()
-            err = child.stderr.read() if child.stderr else ""
-            child.wait(timeout=30)
+            err = _stderr_at_end(child)
         finally:
             child.kill()
-        torque = [bus.snapshot(j.id).registers["Torque Enable"] for j in config.joints]
+        torque = torque_enabled(bus, config)
     assert child.returncode == 2, err
     errors = [line for line in err.splitlines() if "error" in line]
     assert errors == err.splitlines()[-1:], err  # one line, the last
@@ -217,11 +223,10 @@ def test_a_signal_while_waiting_leaves_the_servos_torque_off(tmp_path: Path) -> 
         try:
             assert _prompt(_lines(child)) is not None
             child.send_signal(signal.SIGINT)
-            err = child.stderr.read() if child.stderr else ""
-            child.wait(timeout=30)
+            err = _stderr_at_end(child)
         finally:
             child.kill()
-        torque = [bus.snapshot(j.id).registers["Torque Enable"] for j in config.joints]
+        torque = torque_enabled(bus, config)
     assert child.returncode == 130, err
     assert err.splitlines()[-1] == "reachctl calibrate: interrupted"
     assert torque == [0, 0, 0, 0]
@@ -240,12 +245,8 @@ def test_a_bad_answers_file_is_one_line_before_any_servo_is_touched(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], answers: str, problem: str
 ) -> None:
     path = config_file(tmp_path, "desk4")
-    before = path.read_bytes()
     bad = tmp_path / "answers.toml"
     bad.write_text(answers)
     # no emulator on this port: the answers are refused before the bus is opened
     args = ["calibrate", "--config", str(path), "--port", "/dev/null/none", "--answers", str(bad)]
-    assert main(args) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and problem in err and str(bad) in err
-    assert path.read_bytes() == before
+    assert_refused(capsys, args, path, bad, problem)

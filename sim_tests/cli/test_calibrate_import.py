@@ -22,6 +22,7 @@ from reachctl.hw.emulator.hand import HandPlant
 from reachctl.hw.emulator.mounting import Mount
 from reachctl.hw.emulator.pty import emulated_bus
 from reachctl.hw.emulator.servo_setup import ServoSetup
+from sim_tests.cli.calibrate_helpers import assert_refused
 from sim_tests.hw.bus_helpers import config_file
 
 TICK = 2 * np.pi / 4096
@@ -120,13 +121,11 @@ def test_a_bad_lerobot_file_is_one_line_exit_2_and_nothing_written(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], content: str, problem: str
 ) -> None:
     path = config_file(tmp_path, "desk4")
-    before = path.read_bytes()
     bad = tmp_path / "calibration.json"
     bad.write_text(content)
-    assert main(["calibrate", "--import", str(bad), "--config", str(path)]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and problem in err and str(bad) in err
-    assert path.read_bytes() == before
+    assert_refused(
+        capsys, ["calibrate", "--import", str(bad), "--config", str(path)], path, bad, problem
+    )
 
 
 def test_a_range_no_servo_reads_is_refused(

@@ -22,7 +22,14 @@ from reachctl.controller.model.kinematics import forward
 from reachctl.controller.sim.tolerances import Tolerances
 from reachctl.hw.dynamixel.control_table import load_control_table
 from reachctl.hw.dynamixel.protocol import Instruction
-from sim_tests.hw.bus_helpers import config_file, drive_json, goal_writes, sim_servo, twin_bus
+from sim_tests.hw.bus_helpers import (
+    config_file,
+    drive_json,
+    goal_writes,
+    sim_servo,
+    torque_enabled,
+    twin_bus,
+)
 
 HOLD_SAG = 40
 """Ticks (0.06 rad) between a held goal and where a moving arm comes to rest under gravity."""
@@ -85,7 +92,7 @@ def test_a_failing_validation_refuses_to_move(tmp_path: Path, capsys) -> None:
             ["drive", "--config", str(path), "--port", emulator.port, "--target", "0.6", "0", "0.1"]
         )
         received = emulator.received()
-        torque = [emulator.snapshot(j.id).registers["Torque Enable"] for j in config.joints]
+        torque = torque_enabled(emulator, config)
     out = capsys.readouterr().out
     assert code == 1
     assert "FAIL" in out and "unreachable" in out and "refused to move" in out

@@ -14,7 +14,7 @@ from reachctl.controller.cli.main import main
 from reachctl.controller.config.load import load_config
 from reachctl.controller.model.kinematics import forward
 from sim_tests.conftest import shared_clip
-from sim_tests.hw.bus_helpers import config_file, goal_writes, twin_bus
+from sim_tests.hw.bus_helpers import config_file, goal_writes, torque_enabled, twin_bus
 
 SITE = "RightHandIndex1_End"
 
@@ -23,6 +23,15 @@ def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
     code = main(list(argv))
     captured = capsys.readouterr()
     return code, captured.out, captured.err
+
+
+def follow(capsys: pytest.CaptureFixture[str], config: str, *extra: str) -> tuple[int, str, str]:
+    """``reachctl follow`` of the shared clip's SITE with ``config``, then ``extra``."""
+    return run(capsys, "follow", str(shared_clip()), "--site", SITE, "--config", config, *extra)
+
+
+GIVEN = ("--scale", "0.02", "--offset", "0.15", "0", "0.2", "--frames", "1:40")
+"""A mapping given on the command line (not fitted) that takes part of the path out of reach."""
 
 
 def test_fk_json_is_names_and_positions_in_the_files_units(capsys) -> None:
@@ -85,20 +94,7 @@ def test_info_says_what_the_clip_holds(capsys) -> None:
 
 def test_follow_json_and_plot(tmp_path: Path, capsys) -> None:
     plot = tmp_path / "follow.png"
-    code, out, err = run(
-        capsys,
-        "follow",
-        str(shared_clip()),
-        "--site",
-        SITE,
-        "--config",
-        "desk4",
-        "--frames",
-        "1:",
-        "--plot",
-        str(plot),
-        "--json",
-    )
+    code, out, err = follow(capsys, "desk4", "--frames", "1:", "--plot", str(plot), "--json")
     assert code == 0, out
     data = json.loads(out)
     assert data["ok"] is True and data["frames"] == [1, 75]
@@ -125,23 +121,7 @@ def test_follow_json_and_plot(tmp_path: Path, capsys) -> None:
 
 
 def test_follow_text_with_a_given_mapping(capsys) -> None:
-    code, out, _ = run(
-        capsys,
-        "follow",
-        str(shared_clip()),
-        "--site",
-        SITE,
-        "--config",
-        "desk4",
-        "--scale",
-        "0.02",
-        "--offset",
-        "0.15",
-        "0",
-        "0.2",
-        "--frames",
-        "1:40",
-    )
+    code, out, _ = follow(capsys, "desk4", *GIVEN)
     assert code == 1
     lines = out.splitlines()
     assert lines[0].startswith(f"desk4: follow {SITE} of ")
@@ -162,9 +142,7 @@ def test_follow_text_with_a_given_mapping(capsys) -> None:
     ],
 )
 def test_follow_bad_input_is_one_line(capsys, extra: list[str], words: str) -> None:
-    code, out, err = run(
-        capsys, "follow", str(shared_clip()), "--site", SITE, "--config", "desk4", *extra
-    )
+    code, out, err = follow(capsys, "desk4", *extra)
     assert code == 2 and out == ""
     assert words in err and err.strip().count("\n") == 0
 
@@ -180,19 +158,8 @@ def test_follow_streams_through_the_emulated_servos(tmp_path: Path, capsys) -> N
     path = config_file(tmp_path, "desk4", watchdog=0.5)
     config = load_config(path)
     with twin_bus(config) as emulator:
-        code, out, _ = run(
-            capsys,
-            "follow",
-            str(shared_clip()),
-            "--site",
-            SITE,
-            "--config",
-            str(path),
-            "--port",
-            emulator.port,
-            "--frames",
-            "1:40",
-            "--json",
+        code, out, _ = follow(
+            capsys, str(path), "--port", emulator.port, "--frames", "1:40", "--json"
         )
         received = emulator.received()
     data = json.loads(out)
@@ -216,26 +183,8 @@ def test_follow_refuses_to_move_when_validation_fails(tmp_path: Path, capsys) ->
     path = config_file(tmp_path, "desk4")
     config = load_config(path)
     with twin_bus(config) as emulator:
-        code, out, _ = run(
-            capsys,
-            "follow",
-            str(shared_clip()),
-            "--site",
-            SITE,
-            "--config",
-            str(path),
-            "--port",
-            emulator.port,
-            "--scale",
-            "0.02",
-            "--offset",
-            "0.15",
-            "0",
-            "0.2",
-            "--frames",
-            "1:40",
-        )
-        torque = [emulator.snapshot(j.id).registers["Torque Enable"] for j in config.joints]
+        code, out, _ = follow(capsys, str(path), "--port", emulator.port, *GIVEN)
+        torque = torque_enabled(emulator, config)
     assert code == 1 and "refused to move: the validation failed" in out
     assert torque == [0] * len(config.joints)
 

@@ -46,6 +46,11 @@ def twin_bus(config: ArmConfig, faults: str = "", wire_timing: bool = False) -> 
         yield bus
 
 
+def torque_enabled(bus: PtyBus, config: ArmConfig) -> list[int]:
+    """The Torque Enable register of each of the configuration's servos, in chain order."""
+    return [bus.snapshot(j.id).registers["Torque Enable"] for j in config.joints]
+
+
 def config_file(tmp_path: Path, name: str, **changes: object) -> Path:
     """A copy of config/NAME.toml with ``key = value`` lines replaced (key names unique)."""
     text = (CONFIGS / f"{name}.toml").read_text()

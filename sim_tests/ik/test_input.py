@@ -94,3 +94,23 @@ def test_bad_batches(arm6) -> None:
         solve_batch(arm6, np.zeros((2, 3)), method="ccd")
     with pytest.raises(InputError, match="6"):
         solve_batch(arm6, np.zeros((2, 3)), q0=np.zeros(5))
+
+
+@pytest.mark.parametrize("method", ["dls", "ccd", "fabrik"])
+def test_a_repeated_solve_checks_its_start_and_answers_the_same(arm6, method) -> None:
+    """A solve with the settings of the one before skips their checks (the quick path): it
+    still refuses a bad start, takes any start the first would, and answers as the first."""
+    target = Target.make([0.2, 0.1, 0.3])
+    first = solve(arm6, target, None, method)
+    again = solve(arm6, target, None, method)
+    assert np.array_equal(first.q, again.q) and first.iterations == again.iterations
+    for bad, message in ((np.zeros(5), "expected 6"), (np.full(6, np.nan), "finite")):
+        with pytest.raises(InputError, match=message):
+            solve(arm6, target, bad, method)
+    read_only = arm6.mid.copy()
+    read_only.setflags(write=False)
+    strided = np.repeat(arm6.mid, 2)[::2]
+    for start in (read_only, strided, arm6.mid.tolist()):
+        assert np.array_equal(solve(arm6, target, start, method).q, first.q)
+    far = solve(arm6, Target.make([5.0, 0.0, 0.0]), None, method)
+    assert far.status.value == "unreachable"

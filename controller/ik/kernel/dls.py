@@ -23,9 +23,10 @@ from reachctl.controller.ik.kernel.joints import outside, within
 from reachctl.controller.ik.kernel.lm import descend, evaluate, root_turn
 from reachctl.controller.ik.kernel.restarts import mix, nearest, uniform
 from reachctl.controller.ik.kernel.sweeps import ON_AXIS
-from reachctl.controller.ik.kernel.work import NEAREST, Work, carve
+from reachctl.controller.ik.kernel.work import NEAREST, Work, carve, unpack
 from reachctl.controller.ik.packed import (
     ATLAS_RESTARTS,
+    BAD_INPUT,
     DESCENT_STEPS,
     FACE_TARGET,
     FULL,
@@ -41,6 +42,13 @@ from reachctl.controller.ik.packed import (
     UNREACHABLE,
     UPPER,
 )
+
+VECTOR = numba.types.Array(numba.float64, 1, "C")
+"""A writable contiguous float64 vector: what a single solve's entry takes (its explicit
+signature spares the call numba's type dispatch; other arrays are refused with TypeError)."""
+SINGLE = numba.void(VECTOR, VECTOR, VECTOR, VECTOR, VECTOR)
+"""The signature of a single solve's entry: (chain, target position, target quaternion,
+start, history)."""
 
 
 @numba.njit(cache=True)
@@ -108,7 +116,8 @@ def run(
     if full:
         quat_to_matrix(tq, w.trot)
     tol = tolerance(par[POS_TOL], par[ROT_TOL], full)
-    deadline = now(w.clock) + par[TIME_LIMIT]
+    began = now(w.clock)
+    deadline = began + par[TIME_LIMIT]
     pull = par[NULL_GAIN] if n > (6 if full else 3) else 0.0
     s = (tp, full, pull, par[LAMBDA_START], tol, deadline, w.q0)
     max_iter, per_descent = int(par[MAX_ITER]), int(par[DESCENT_STEPS])
@@ -151,39 +160,64 @@ def run(
     result[0] = status_code(converged, unreachable, total >= max_iter)
     result[1], result[4] = total, count
     result[2], result[3] = math.sqrt(best_pos2), math.sqrt(best_rot2)
+    result[5] = now(w.clock) - began
 
 
 @numba.njit(cache=True)
+def beyond(chain: np.ndarray, frames: np.ndarray, tp: np.ndarray, pos_tol: float) -> bool:
+    """Whether ``tp`` lies beyond the reach's outer bound or inside its inner one (widened by
+    ``pos_tol``, m) from the first joint's anchor (:meth:`ik.reach.Reach.unreachable_reason`'s
+    test of the bounds in the chain's header)."""
+    dx, dy, dz = tp[0] - frames[0, 9], tp[1] - frames[0, 10], tp[2] - frames[0, 11]
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    return dist > chain[2] + pos_tol or dist < chain[3] - pos_tol
+
+
+@numba.njit(cache=True)
+def fits(n: int, pos: np.ndarray, quat: np.ndarray, q0: np.ndarray, out: np.ndarray) -> bool:
+    """Whether a single solve's target (3,), (4,) and start (n,) have their lengths and the
+    start is finite; if not, the status BAD_INPUT is written into ``out``."""
+    good = pos.shape[0] == 3 and quat.shape[0] == 4 and q0.shape[0] == n
+    for k in range(q0.shape[0]):
+        good = good and math.isfinite(q0[k])
+    if not good:
+        out[n] = BAD_INPUT
+    return good
+
+
+@numba.njit(SINGLE, cache=True)
 def solve(
-    frames: np.ndarray, joints: np.ndarray, atlas: np.ndarray, ws: np.ndarray, par: np.ndarray,
-    out: np.ndarray, hist: np.ndarray,
-) -> None:  # fmt: skip
-    """One dls solve of the target in ``par`` (:func:`ik.packed.parameters`) into ``out``
-    (the configuration, then the result row)."""
+    chain: np.ndarray, pos: np.ndarray, quat: np.ndarray, q0: np.ndarray, hist: np.ndarray
+) -> None:
+    """One dls solve of the target ``pos``, ``quat`` from ``q0`` with the settings of the
+    chain's parameters (:mod:`ik.packed`) into its output (the configuration, then the result
+    row)."""
+    frames, joints, atlas, par, out, ws = unpack(chain)
     n = joints.shape[0]
+    if not fits(n, pos, quat, q0, out):
+        return
     w = carve(ws, n, atlas.shape[0])
     seed = np.uint64(int(par[SEED]) & 0x7FFFFFFFFFFFFFFF)
-    tp, tq, q0 = par[TARGET : TARGET + 3], par[TARGET + 3 : TARGET + 7], par[TARGET + 7 :]
-    run(frames, joints, atlas, w, par, tp, tq, q0, out[:n], out[n:], hist, seed,
-        par[UNREACHABLE] != 0)  # fmt: skip
+    far = par[UNREACHABLE] != 0.0 or beyond(chain, frames, pos, par[POS_TOL])
+    run(frames, joints, atlas, w, par, pos, quat, q0, out[:n], out[n:], hist, seed, far)
 
 
 @numba.njit(cache=True, parallel=True)
-def solve_many(
-    frames: np.ndarray, joints: np.ndarray, atlas: np.ndarray, ws: np.ndarray, par: np.ndarray,
-    out: np.ndarray,
-) -> None:  # fmt: skip
-    """N dls solves, one per row of ``par`` (N, parameters) into the rows of ``out``, on
-    ws.shape[0] threads (one work buffer each). Row i's restarts are seeded by its par[SEED]
-    and i, so results do not depend on the threads."""
-    lanes, size, n = ws.shape[0], par.shape[0], joints.shape[0]
+def solve_many(chain: np.ndarray, ws: np.ndarray, par: np.ndarray, out: np.ndarray) -> None:
+    """N dls solves on the packed ``chain``, one per row of ``par`` (N, parameters) into the
+    rows of ``out``, spread over numba's threads (ws: one work buffer per thread, by its
+    ``numba.get_thread_id()``). Row i's restarts are seeded by its par[SEED] and i, so results
+    do not depend on the threads or on which thread solved a row."""
+    frames, joints, atlas, _, _, _ = unpack(chain)
+    size, n = par.shape[0], joints.shape[0]
     none = np.zeros(0)
-    for lane in numba.prange(lanes):
-        w = carve(ws[lane], n, atlas.shape[0])
-        for i in range(lane, size, lanes):
-            row = par[i]
-            base = np.uint64(int(row[SEED]) & 0x7FFFFFFFFFFFFFFF)
-            seed = mix(base + np.uint64(i) * np.uint64(0x9E3779B97F4A7C15))
-            run(frames, joints, atlas, w, row, row[TARGET : TARGET + 3],
-                row[TARGET + 3 : TARGET + 7], row[TARGET + 7 : TARGET + 7 + n], out[i, :n],
-                out[i, n:], none, seed, row[UNREACHABLE] != 0.0)  # fmt: skip
+    for i in numba.prange(size):
+        w = carve(ws[numba.get_thread_id()], n, atlas.shape[0])
+        row = par[i]
+        base = np.uint64(int(row[SEED]) & 0x7FFFFFFFFFFFFFFF)
+        seed = mix(base + np.uint64(i) * np.uint64(0x9E3779B97F4A7C15))
+        tp = row[TARGET : TARGET + 3]
+        far = row[UNREACHABLE] != 0.0 or beyond(chain, frames, tp, row[POS_TOL])
+        run(frames, joints, atlas, w, row, tp, row[TARGET + 3 : TARGET + 7],
+            row[TARGET + 7 : TARGET + 7 + n], out[i, :n], out[i, n:], none, seed,
+            far)  # fmt: skip

@@ -241,7 +241,10 @@ def _try(
     if curved:
         _accelerate(frames, joints, w, tp, full, rows)
     dq, q = w.dq, w.q
-    norm = math.sqrt(np.dot(dq, dq))
+    sq = 0.0
+    for i in range(dq.shape[0]):
+        sq += dq[i] * dq[i]
+    norm = math.sqrt(sq)
     if norm > STEP_CAP:
         dq *= STEP_CAP / norm
         norm = STEP_CAP

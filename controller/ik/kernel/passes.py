@@ -17,26 +17,26 @@ import numba
 import numpy as np
 
 from reachctl.controller.ik.kernel.clock import now
-from reachctl.controller.ik.kernel.dls import _restart, status_code
+from reachctl.controller.ik.kernel.dls import SINGLE, _restart, beyond, fits, status_code
 from reachctl.controller.ik.kernel.fk import quat_to_matrix
 from reachctl.controller.ik.kernel.joints import within
 from reachctl.controller.ik.kernel.lm import evaluate
 from reachctl.controller.ik.kernel.restarts import mix
 from reachctl.controller.ik.kernel.sweeps import ccd_sweep, fabrik_pass
-from reachctl.controller.ik.kernel.work import Work, carve
+from reachctl.controller.ik.kernel.work import Work, carve, unpack
 from reachctl.controller.ik.packed import (
     ATLAS_RESTARTS,
     END_WEIGHT,
     FULL,
     LOWER,
     MAX_ITER,
+    METHOD,
     PATIENT_ERROR,
     PATIENT_RATIO,
     POS_TOL,
     ROT_TOL,
     SEED,
     STALL_RATIO,
-    TARGET,
     TIME_LIMIT,
     UNREACHABLE,
     UPPER,
@@ -62,21 +62,46 @@ def _errors(
 
 
 @numba.njit(cache=True)
+def _keep(w: Work, back: bool) -> None:
+    """Copy the forward kinematics (rots, anchors, axes, ee) into w.saved, or with ``back``
+    from it."""
+    n, keep = w.q.shape[0], w.saved
+    for k in range(n):
+        for c in range(9):
+            if back:
+                w.rots[k, c] = keep[9 * k + c]
+            else:
+                keep[9 * k + c] = w.rots[k, c]
+        for c in range(3):
+            if back:
+                w.anchors[k, c], w.axes[k, c] = keep[9 * n + 3 * k + c], keep[12 * n + 3 * k + c]
+            else:
+                keep[9 * n + 3 * k + c], keep[12 * n + 3 * k + c] = w.anchors[k, c], w.axes[k, c]
+    for i in range(12):
+        if back:
+            w.ee[i] = keep[15 * n + i]
+        else:
+            keep[15 * n + i] = w.ee[i]
+
+
+@numba.njit(cache=True)
 def _extrapolate(
     frames: np.ndarray, joints: np.ndarray, w: Work, tp: np.ndarray, full: bool, boost: float,
-    err: float,
+    err: float, pos_err: float, rot_err: float,
 ) -> tuple[float, float, float, bool]:  # fmt: skip
-    """Try w.q + boost (w.q - w.before): (boost, position and orientation errors, taken); on a
-    taken trial w.q moves to it, FK is left at w.q either way."""
+    """Try w.q + boost (w.q - w.before) from w.q (FK at it, errors ``err``, ``pos_err``,
+    ``rot_err``): (boost, position and orientation errors, taken); on a taken trial w.q moves
+    to it, FK is left at w.q either way (a refused trial's is undone from a copy)."""
     n = w.q.shape[0]
     for k in range(n):
         w.trial[k] = w.q[k] + boost * (w.q[k] - w.before[k])
     within(joints, w.trial)
-    pos_err, rot_err = _errors(frames, joints, w, w.trial, tp, full)
-    if math.hypot(pos_err, rot_err) < err:
+    _keep(w, False)
+    trial_pos, trial_rot = _errors(frames, joints, w, w.trial, tp, full)
+    if math.hypot(trial_pos, trial_rot) < err:
         w.q[:] = w.trial
-        return min(2.0 * boost, BOOST_MAX), pos_err, rot_err, True
-    pos_err, rot_err = _errors(frames, joints, w, w.q, tp, full)
+        return min(2.0 * boost, BOOST_MAX), trial_pos, trial_rot, True
+    _keep(w, True)
     return max(1.0, BACKOFF * boost), pos_err, rot_err, False
 
 
@@ -143,7 +168,9 @@ def run_passes(
         pos_err, rot_err = _errors(frames, joints, w, w.q, tp, full)
         err = math.hypot(pos_err, rot_err)
         if err < before_err < math.inf:  # after a pass (not at a start)
-            boost, pos_err, rot_err, _ = _extrapolate(frames, joints, w, tp, full, boost, err)
+            boost, pos_err, rot_err, _ = _extrapolate(
+                frames, joints, w, tp, full, boost, err, pos_err, rot_err
+            )
             err = math.hypot(pos_err, rot_err)
         if count < hist.shape[0]:
             hist[count] = err
@@ -173,28 +200,31 @@ def run_passes(
         passes += 1
 
 
-@numba.njit(cache=True)
+@numba.njit(SINGLE, cache=True)
 def solve_passes(
-    frames: np.ndarray, joints: np.ndarray, atlas: np.ndarray, ws: np.ndarray, par: np.ndarray,
-    out: np.ndarray, hist: np.ndarray, method: int,
-) -> None:  # fmt: skip
-    """One CCD (``method`` 0) or FABRIK (1) solve of the target in ``par`` (its start within
-    the limits) into ``out`` (the configuration, then the result row)."""
+    chain: np.ndarray, pos: np.ndarray, quat: np.ndarray, q0: np.ndarray, hist: np.ndarray
+) -> None:
+    """One CCD or FABRIK solve (par[METHOD]) of the target ``pos``, ``quat`` from ``q0``
+    (clipped to the limits) with the settings of the chain's parameters into its output (the
+    configuration, then the result row)."""
+    frames, joints, atlas, par, out, ws = unpack(chain)
     n = joints.shape[0]
+    if not fits(n, pos, quat, q0, out):
+        return
     w = carve(ws, n, atlas.shape[0])
-    tp, tq = par[TARGET : TARGET + 3], par[TARGET + 3 : TARGET + 7]
-    full = par[FULL] != 0.0
+    began, method, full = now(w.clock), int(par[METHOD]), par[FULL] != 0.0
     if full:
-        quat_to_matrix(tq, w.trot)
+        quat_to_matrix(quat, w.trot)
     w.rng[0] = mix(np.uint64(int(par[SEED]) & 0x7FFFFFFFFFFFFFFF))
-    stretch = method == FABRIK and _far(frames, w, n, tp)
-    far = par[UNREACHABLE] != 0.0 or stretch
+    stretch = method == FABRIK and _far(frames, w, n, pos)
+    far = par[UNREACHABLE] != 0.0 or stretch or beyond(chain, frames, pos, par[POS_TOL])
     for k in range(n):
-        w.q[k] = min(max(par[TARGET + 7 + k], joints[k, LOWER]), joints[k, UPPER])
+        w.q[k] = min(max(q0[k], joints[k, LOWER]), joints[k, UPPER])
     passes, converged, count = run_passes(
-        frames, joints, atlas, w, par, tp, tq, method, far, stretch, hist
+        frames, joints, atlas, w, par, pos, quat, method, far, stretch, hist
     )
-    pos_err, rot_err = _errors(frames, joints, w, w.best, tp, full)
+    pos_err, rot_err = _errors(frames, joints, w, w.best, pos, full)
     out[:n] = w.best
     out[n] = status_code(converged, far, passes >= int(par[MAX_ITER]))
     out[n + 1], out[n + 2], out[n + 3], out[n + 4] = passes, pos_err, rot_err, count
+    out[n + 5] = now(w.clock) - began

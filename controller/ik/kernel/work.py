@@ -15,6 +15,8 @@ import numpy as np
 from numba import types
 from numba.extending import intrinsic
 
+from reachctl.controller.ik.packed import HEADER, JOINT_COLUMNS, RESULT_SIZE, TARGET
+
 NEAREST = 32
 """Most atlas entries a solve restarts from."""
 
@@ -63,6 +65,8 @@ class Work(NamedTuple):
     points: np.ndarray
     reached: np.ndarray
     lengths: np.ndarray
+    saved: np.ndarray
+    """(15·dof + 12,) a copy of the forward kinematics (rots, anchors, axes, ee) to go back to."""
 
 
 def _address_of(typingctx: Any, buffer: Any, offset: Any, kind: Any) -> Any:
@@ -119,4 +123,26 @@ def carve(ws: np.ndarray, n: int, atlas_size: int) -> Work:
         numba.carray(_address(ws, ints + 2, np.uint64), 1),
         _matrix(ws, pts, n + 1, 3), _matrix(ws, pts + 3 * (n + 1), n + 1, 3),
         _vector(ws, pts + 6 * (n + 1), n),
+        _vector(ws, pts + 6 * (n + 1) + 10 * n, 15 * n + 12),
     )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def unpack(
+    chain: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(frames, joints, atlas, parameters, output, work) of a packed chain
+    (:attr:`ik.packed.Packed.chain`), views made from its address like the Work's."""
+    n, rows = int(chain[0]), int(chain[1])
+    at = HEADER
+    frames = _matrix(chain, at, n + 1, 12)
+    at += 12 * (n + 1)
+    joints = _matrix(chain, at, n, JOINT_COLUMNS)
+    at += JOINT_COLUMNS * n
+    atlas = _matrix(chain, at, rows, n + 7)
+    at += rows * (n + 7)
+    par = _vector(chain, at, TARGET + 7 + n)
+    at += TARGET + 7 + n
+    out = _vector(chain, at, n + RESULT_SIZE)
+    at += n + RESULT_SIZE
+    return frames, joints, atlas, par, out, _vector(chain, at, chain.shape[0] - at)
