@@ -90,12 +90,16 @@ def grasp_text(report: GraspReport) -> str:
     what = "nothing" if report.object_width is None else f"a {report.object_width} m object"
     lines = [
         f"grasp of {what}: {'ok' if report.ok else 'FAILED'}",
-        f"  the pads end {report.width:.4f} m apart; fingers on the object:"
-        f" {', '.join(report.touching) or 'none'}",
+        f"  the pads end {_gap(report.width)}, the finger joint at {report.position:+.4f};"
+        f" fingers on the object: {', '.join(report.touching) or 'none'}",
         f"  holding current {report.current:.3f} A (grip current {report.limit:.3f} A,"
         f" servo limit {report.max_current:.3f} A)",
     ]
     return "\n".join([*lines, *(f"  {failure}" for failure in report.failures)])
+
+
+def _gap(width: float | None) -> str:
+    return "closed (no gap measured)" if width is None else f"{width:.4f} m apart"
 
 
 def _mode(mode: int) -> str:

@@ -1,17 +1,19 @@
 """Validation of a grasp: the configured gripper closing on an object in the arm's scene.
 
 ``validate_grasp(config, width)`` compiles the scene with the chain's servo actuators
-(sim.actuators) and the gripper's servo on its finger joint (a slide finger with widths,
+(sim.actuators) and the gripper's servo on its finger joint (a slide finger with widths, or a
+hinge jaw the servo turns directly against its parent body's fixed jaw,
 controller.config.gripper): a position actuator whose stiffness and D term are the servo's
 position loop, whose force is capped at the torque of the grip current, and whose armature and
 damping are the servo's rotor and back-EMF, all through the transmission from the servo's
 angle to the finger (the configured width per radian over the pads' gap per metre,
-sim.fingers). The arm holds its home pose with the jaws open; a box ``width`` m across the
-jaws (``depth`` m along the other two axes), fixed in the world, sits between the pads; the
-jaws close at the servo's speed and hold for HOLD s. Contacts of the fingers with the object
-are expected; the failures: any other contact of the arm (``contact``), a holding current
-above the grip current or the servo's limit (``effort``), fingers that do not both end on the
-object (``grasp``), NaN or MuJoCo warnings (``unstable``). Metres, radians, amperes, seconds.
+sim.fingers; 1 for a hinge). The arm holds its home pose with the jaws open; a box ``width`` m
+across the jaws (``depth`` m along the other two axes), fixed in the world, sits between the
+pads; the jaws close at the servo's speed until they stop and hold for HOLD s. Contacts of the
+fingers with the object are expected; the failures: any other contact of the arm
+(``contact``), a holding current above the grip current or the servo's limit (``effort``),
+fingers that do not both end on the object (``grasp``), NaN or MuJoCo warnings
+(``unstable``). Metres, radians, amperes, seconds.
 """
 
 from __future__ import annotations
@@ -38,7 +40,13 @@ from reachctl.controller.sim.servo_rig import servo_rig
 from reachctl.hw.dynamixel.grip import grip_effort
 
 HOLD = 0.5
-"""Seconds the closed jaws are simulated after the servo's goal reached closed."""
+"""Seconds the closed jaws are simulated after the servo's goal reached closed and the jaws
+stopped."""
+STOPPED = 0.01
+"""Fraction of the servo's speed below which the jaws count as stopped (a grip current can hold
+them back to less than the servo's speed, against its back-EMF)."""
+STOP_WAIT = 5.0
+"""Seconds the jaws may take to stop after the goal reached closed."""
 SETTLE = 0.3
 """Seconds the arm is left with the jaws open before the object is put between them."""
 OBJECT = "reachctl_object"
@@ -60,12 +68,14 @@ CURRENT_TOLERANCE = 0.02
 @dataclass(frozen=True)
 class GraspReport:
     """The outcome: ``ok`` when there are no ``failures``; gap between the pads at the end
-    (m), the holding current (A), the grip current and the servo's limit (A)."""
+    (m; a hinge jaw's across the object, None on nothing), the finger joint's position (m or
+    rad), the holding current (A), the grip current and the servo's limit (A)."""
 
     ok: bool
     failures: tuple[str, ...]
     object_width: float | None
-    width: float
+    width: float | None
+    position: float
     current: float
     limit: float
     max_current: float
@@ -88,23 +98,28 @@ class _Drive:
 
 
 def _drive(g: GripperConfig, fingers: Fingers, model: mujoco.MjModel, current: float) -> _Drive:
-    if g.open_width is None or g.closed_width is None:
+    """The servo at the finger: a slide's travel per servo radian from the widths and the pads'
+    gap per metre; a hinge jaw turns with the servo."""
+    if fingers.hinge:
+        ratio, q_open, q_closed = 1.0, g.open, g.closed
+    elif g.open_width is None or g.closed_width is None:
         raise InputError("a grasp needs the [gripper]'s open_width and closed_width")
-    gap0, slope = fingers.slope(model)
-    ratio = (g.open_width - g.closed_width) / (g.open - g.closed) / slope
+    else:
+        gap0, slope = fingers.slope(model)
+        ratio = (g.open_width - g.closed_width) / (g.open - g.closed) / slope
+        low = float(model.jnt_range[fingers.joint, 0])
+        q_open = low + (g.open_width - gap0) / slope
+        q_closed = low + (g.closed_width - gap0) / slope
     servo = JointServo(g.servo)
-    effort = grip_effort(g.servo)
-    torque = effort.held(current) * servo.spec.torque_constant
-    low = float(model.jnt_range[fingers.joint, 0])
-    speed = abs(ratio) * (g.max_velocity or servo.spec.max_velocity)
+    torque = grip_effort(g.servo).held(current) * servo.spec.torque_constant
     return _Drive(
         ratio=ratio,
         stiffness=servo.stiffness / ratio**2,
         kv=servo.kv / ratio**2,
         force=torque / abs(ratio),
-        q_open=low + (g.open_width - gap0) / slope,
-        q_closed=low + (g.closed_width - gap0) / slope,
-        speed=speed,
+        q_open=q_open,
+        q_closed=q_closed,
+        speed=abs(ratio) * (g.max_velocity or servo.spec.max_velocity),
     )
 
 
@@ -150,17 +165,18 @@ def _scene(config: ArmConfig, g: GripperConfig, fingers: Fingers, drive: _Drive)
 
 
 def _place(
-    model: mujoco.MjModel, data: mujoco.MjData, fingers: Fingers, width: float, depth: float
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    fingers: Fingers,
+    size: tuple[float, float],
+    closed: float,
 ) -> None:
-    """Put the object between the open pads, ``width`` along the finger's slide and ``depth``
-    across: from the pads' nearest points outwards along the fingers (away from their parent
-    body) to the first place where it touches nothing; InputError if there is none."""
-    _, middle = fingers.gap(model, data)
-    axis = data.xaxis[fingers.joint].copy()
-    body = int(model.jnt_bodyid[fingers.joint])
-    out = data.xpos[body] - data.xpos[int(model.body_parentid[body])]
-    out -= axis * (out @ axis)
-    out /= np.linalg.norm(out)
+    """Put the object (``size``: width, depth in m) between the open jaws, its width along the
+    closing direction: from the start of the fingers' frame (sim.fingers) outwards along the
+    fingers to the first place where it touches nothing (a hinge jaw: at each PLACE_STEP from
+    the fixed jaw towards the open one in turn); InputError if there is none."""
+    width, depth = size
+    start, axis, out = fingers.frame(model, data, closed)
     quat = np.zeros(4)
     mujoco.mju_quatZ2Vec(quat, axis)
     b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT)
@@ -175,11 +191,13 @@ def _place(
     data.qvel[model.jnt_dofadr[model.body_jntadr[b]]] = 0.0
     others = [k for k in range(model.ngeom) if k != g and model.geom_contype[k]]
     fromto = np.zeros(6)
-    for step in range(PLACE_STEPS):
-        model.body_pos[b] = middle + out * (step * PLACE_STEP)
-        mujoco.mj_kinematics(model, data)
-        if all(mujoco.mj_geomDistance(model, data, g, k, 0.01, fromto) > 0 for k in others):
-            return
+    for side in range(PLACE_STEPS if fingers.hinge else 1):
+        across = axis * (side * PLACE_STEP + (width / 2 if fingers.hinge else 0.0))
+        for step in range(PLACE_STEPS):
+            model.body_pos[b] = start + across + out * (step * PLACE_STEP)
+            mujoco.mj_kinematics(model, data)
+            if all(mujoco.mj_geomDistance(model, data, g, k, 0.01, fromto) > 0 for k in others):
+                return
     raise InputError(
         f"no room between the open jaws for an object {width} m wide and {depth} m deep"
     )
@@ -187,11 +205,16 @@ def _place(
 
 def _gripper(config: ArmConfig, width: float | None) -> GripperConfig:
     g = config.gripper
-    if g is None or g.joint is None or g.open_width is None or g.closed_width is None:
+    hinge = g is not None and g.joint is not None and not g.has_width
+    if g is None or g.joint is None or not (g.has_width or hinge):
         raise InputError(
-            f"{config.path}: a grasp needs a [gripper] with joint (a slide finger), open_width"
-            " and closed_width"
+            f"{config.path}: a grasp needs a [gripper] with joint (a hinge jaw, or a slide"
+            " finger with open_width and closed_width)"
         )
+    if width is not None and not width > 0:
+        raise InputError(f"object width {width} m: allowed a width above 0 m")
+    if g.open_width is None or g.closed_width is None:
+        return g
     if width is not None and not g.closed_width < width < g.open_width:
         raise InputError(
             f"object width {width} m is outside the jaws' {g.closed_width} to {g.open_width} m"
@@ -238,9 +261,23 @@ def validate_grasp(
     mujoco.mj_step(model, data, nstep=max(1, round(SETTLE / h)))
     mujoco.mj_forward(model, data)
     if width is not None:
-        _place(model, data, fingers, width, depth)
+        _place(model, data, fingers, (width, depth), drive.q_closed)
         mujoco.mj_forward(model, data)
     first = _close(model, data, drive, a, rig.arm_body)
+    return _judge(model, data, fingers, first, (g, amps, drive, width))
+
+
+def _judge(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    fingers: Fingers,
+    first: dict[tuple[int, int], float],
+    grip: tuple[GripperConfig, float, _Drive, float | None],
+) -> GraspReport:
+    """The report on the closed jaws in ``data``: ``grip`` is (gripper, current A, drive,
+    object width m or None)."""
+    g, amps, drive, width = grip
+    a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, ACTUATOR)
     effort = grip_effort(g.servo)
     torque = abs(float(data.actuator_force[a]) * drive.ratio)
     holding = torque / JointServo(g.servo).spec.torque_constant
@@ -252,11 +289,19 @@ def validate_grasp(
     if width is not None and len(touching) != 2:
         failures.append(f"grasp: the fingers on the object: {', '.join(touching) or 'none'}")
     failures += _health(data)
+    if not fingers.hinge:
+        gap: float | None = fingers.gap(model, data)[0]
+    elif width is not None:
+        body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT)
+        gap = fingers.gap_through(model, data, int(model.body_geomadr[body]), width)
+    else:
+        gap = None
     return GraspReport(
         ok=not failures,
         failures=tuple(failures),
         object_width=width,
-        width=fingers.gap(model, data)[0],
+        width=gap,
+        position=float(data.qpos[model.jnt_qposadr[fingers.joint]]),
         current=holding,
         limit=limit,
         max_current=effort.max_current,
@@ -267,15 +312,22 @@ def validate_grasp(
 def _close(
     model: mujoco.MjModel, data: mujoco.MjData, drive: _Drive, a: int, arm_body: np.ndarray
 ) -> dict[tuple[int, int], float]:
-    """Close the jaws at the servo's speed, then hold; the first time of each contact."""
+    """Close the jaws at the servo's speed until they stop, then hold; the first time of each
+    contact."""
     h = float(model.opt.timestep)
     ramp = abs(drive.q_closed - drive.q_open) / drive.speed
+    dof = int(model.jnt_dofadr[model.actuator_trnid[a, 0]])
     first: dict[tuple[int, int], float] = {}
-    for i in range(round((ramp + HOLD) / h)):
+    i, end = 0, ramp + STOP_WAIT
+    while i * h < end:
         t = i * h
         data.ctrl[a] = drive.q_open + min(t / ramp, 1.0) * (drive.q_closed - drive.q_open)
         mujoco.mj_step(model, data)
         note_contacts(model, data, arm_body, first, t)
+        stopped = abs(data.qvel[dof] * drive.ratio) < STOPPED * drive.speed
+        if t >= ramp and stopped and end == ramp + STOP_WAIT:
+            end = t + HOLD
+        i += 1
     mujoco.mj_forward(model, data)
     return first
 
