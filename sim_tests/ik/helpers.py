@@ -8,16 +8,13 @@ from hypothesis import strategies as st
 
 from reachctl.controller.ik import Target
 from reachctl.controller.model.arm import Arm
+from sim_tests.mujoco_truth import mujoco_kinematics
 
 
 def mujoco_pose(arm: Arm, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """End-effector position and rotation matrix from mj_kinematics on the arm's own model."""
-    data = mujoco.MjData(arm.model)
-    data.qpos[:] = arm.qpos(q)
-    mujoco.mj_kinematics(arm.model, data)
-    if arm.ee_kind == "site":
-        return data.site_xpos[arm.ee_id].copy(), data.site_xmat[arm.ee_id].reshape(3, 3).copy()
-    return data.xpos[arm.ee_id].copy(), data.xmat[arm.ee_id].reshape(3, 3).copy()
+    _, pos, rot, _ = mujoco_kinematics(arm, q)
+    return pos, rot
 
 
 def mujoco_errors(arm: Arm, q: np.ndarray, target: Target) -> tuple[float, float]:

@@ -12,6 +12,7 @@ from reachctl.controller.model.arm import load_arm
 from reachctl.controller.model.kinematics import pose_jacobian_batch
 from sim_tests.conftest import load_any
 from sim_tests.ik.helpers import mujoco_errors, mujoco_pose
+from sim_tests.mujoco_truth import mujoco_kinematics
 
 
 def fk_targets(arm, n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -78,18 +79,8 @@ def test_the_fused_batch_kinematics_agree_with_mujoco(any_arm) -> None:
     pos_only, no_rot, jac_pos_only = pose_jacobian_batch(arm, q, with_rot=False)
     assert no_rot is None and np.array_equal(pos, pos_only) and np.array_equal(jac, jac_pos_only)
     data = mujoco.MjData(arm.model)
-    jacp, jacr = np.zeros((3, arm.model.nv)), np.zeros((3, arm.model.nv))
     for i in range(len(q)):
-        data.qpos[:] = arm.qpos(q[i])
-        mujoco.mj_kinematics(arm.model, data)
-        mujoco.mj_comPos(arm.model, data)
-        if arm.ee_kind == "site":
-            mujoco.mj_jacSite(arm.model, data, jacp, jacr, arm.ee_id)
-            ref_pos, ref_rot = data.site_xpos[arm.ee_id], data.site_xmat[arm.ee_id]
-        else:
-            mujoco.mj_jacBody(arm.model, data, jacp, jacr, arm.ee_id)
-            ref_pos, ref_rot = data.xpos[arm.ee_id], data.xmat[arm.ee_id]
+        _, ref_pos, ref_rot, ref_jac = mujoco_kinematics(arm, q[i], data)
         assert np.allclose(pos[i], ref_pos, atol=1e-12)
-        assert np.allclose(rot[i].reshape(-1), ref_rot, atol=1e-12)
-        ref_jac = np.vstack([jacp, jacr])[:, arm.dof_adr]
+        assert np.allclose(rot[i].reshape(-1), ref_rot.reshape(-1), atol=1e-12)
         assert np.allclose(jac[i], ref_jac, atol=1e-12)

@@ -7,7 +7,6 @@ from __future__ import annotations
 import re
 import warnings
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -25,6 +24,7 @@ from reachctl.controller.mocap.fk import (
 )
 from sim_tests.conftest import shared_clip
 from sim_tests.mocap.conftest import chain_bvh
+from sim_tests.mujoco_truth import mujoco_kinematics
 
 S30, C30, H = 0.5, np.sqrt(3) / 2, np.sqrt(0.5)
 
@@ -205,17 +205,12 @@ def test_the_chain_jacobian_is_mujocos(cmu: Clip) -> None:
     units = Units(0.0254, z_up=True)
     chain = skeleton_chain(cmu, site, frame=frame, units=units)
     arm = chain.arm
-    data = mujoco.MjData(arm.model)
-    data.qpos[:] = arm.qpos(chain.angles(cmu, [frame])[0])
-    mujoco.mj_kinematics(arm.model, data)
-    mujoco.mj_comPos(arm.model, data)
-    jacp, jacr = np.zeros((3, arm.model.nv)), np.zeros((3, arm.model.nv))
-    mujoco.mj_jacSite(arm.model, data, jacp, jacr, arm.ee_id)
+    mj_jac = mujoco_kinematics(arm, chain.angles(cmu, [frame])[0])[3]
     ours = site_jacobian(cmu, site, np.array([frame]), units=units)
     hinges = ours.jac[0][:, ours.rotational]
     assert tuple(np.array(ours.channels)[ours.rotational]) == arm.joint_names
-    assert np.allclose(hinges[:3], jacp[:, arm.dof_adr], atol=1e-12)
-    assert np.allclose(hinges[3:], jacr[:, arm.dof_adr], atol=1e-12)
+    assert np.allclose(hinges[:3], mj_jac[:3], atol=1e-12)
+    assert np.allclose(hinges[3:], mj_jac[3:], atol=1e-12)
 
 
 def test_frames_outside_the_clip_are_refused(cmu: Clip) -> None:

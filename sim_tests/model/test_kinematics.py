@@ -15,6 +15,7 @@ from reachctl.controller.model.kinematics import (
     jacobian_batch,
 )
 from reachctl.controller.model.rotations import quat_from_matrix
+from sim_tests.mujoco_truth import mujoco_kinematics
 
 N_CONFIGS = 1000
 
@@ -23,22 +24,6 @@ def random_configs(arm: Arm, n: int, seed: int = 0) -> np.ndarray:
     rng = np.random.default_rng(seed)
     lo, hi = arm.span
     return rng.uniform(lo, hi, size=(n, arm.dof))
-
-
-def mujoco_ee(arm: Arm, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
-    if arm.ee_kind == "site":
-        return data.site_xpos[arm.ee_id].copy(), data.site_xmat[arm.ee_id].reshape(3, 3).copy()
-    return data.xpos[arm.ee_id].copy(), data.xmat[arm.ee_id].reshape(3, 3).copy()
-
-
-def mujoco_jacobian(arm: Arm, data: mujoco.MjData) -> np.ndarray:
-    jacp = np.zeros((3, arm.model.nv))
-    jacr = np.zeros((3, arm.model.nv))
-    if arm.ee_kind == "site":
-        mujoco.mj_jacSite(arm.model, data, jacp, jacr, arm.ee_id)
-    else:
-        mujoco.mj_jacBody(arm.model, data, jacp, jacr, arm.ee_id)
-    return np.vstack([jacp, jacr])[:, arm.dof_adr]
 
 
 def rotation_angle(a: np.ndarray, b: np.ndarray) -> float:
@@ -55,15 +40,12 @@ def test_fk_and_jacobian_agree_with_mujoco(any_arm: Arm) -> None:
     jac = jacobian_batch(arm, q)
     worst_pos = worst_rot = worst_joint = worst_jac = 0.0
     for i in range(N_CONFIGS):
-        data.qpos[:] = arm.qpos(q[i])
-        mujoco.mj_kinematics(arm.model, data)
-        mujoco.mj_comPos(arm.model, data)
-        pos, rot = mujoco_ee(arm, data)
+        _, pos, rot, mj_jac = mujoco_kinematics(arm, q[i], data)
         worst_pos = max(worst_pos, float(np.abs(batch.pos[i] - pos).max()))
         worst_rot = max(worst_rot, rotation_angle(batch.rot[i], rot))
         anchors = data.xanchor[arm.joint_ids]
         worst_joint = max(worst_joint, float(np.abs(batch.joint_pos[i] - anchors).max()))
-        worst_jac = max(worst_jac, float(np.abs(jac[i] - mujoco_jacobian(arm, data)).max()))
+        worst_jac = max(worst_jac, float(np.abs(jac[i] - mj_jac).max()))
     assert worst_pos < 1e-9
     assert worst_rot < 1e-9
     assert worst_joint < 1e-9

@@ -27,6 +27,7 @@ from reachctl.controller.sweep.workspace import (
     manipulability,
     workspace_work,
 )
+from sim_tests.mujoco_truth import mujoco_kinematics
 
 L1, L2 = 0.30, 0.25
 """planar2's links (models/planar2: link2 at 0.3 m from link1, the ee site 0.25 m on)."""
@@ -82,12 +83,7 @@ class TestMeasures:
         data = mujoco.MjData(arm.model)
         expected = []
         for row in q:
-            data.qpos[:] = arm.qpos(row)
-            mujoco.mj_kinematics(arm.model, data)
-            mujoco.mj_comPos(arm.model, data)
-            jacp, jacr = np.zeros((3, arm.model.nv)), np.zeros((3, arm.model.nv))
-            mujoco.mj_jacSite(arm.model, data, jacp, jacr, arm.ee_id)
-            full = np.vstack([jacp, jacr])[:, arm.dof_adr]
+            full = mujoco_kinematics(arm, row, data)[3]
             expected.append(np.sqrt(np.linalg.det(full @ full.T)))
         ours = manipulability(jacobian_batch(arm, q))
         assert np.allclose(ours, expected, rtol=1e-9, atol=1e-15)

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from reachctl.controller.ik.kernel.fk import forward, jacobian, pose_error, quat_to_matrix
 from reachctl.controller.ik.packed import packed
 from reachctl.controller.model.arm import Arm, load_arm
+from sim_tests.mujoco_truth import mujoco_kinematics
 
 TOL = 1e-12
 
@@ -22,7 +23,6 @@ def worst_deviation(arm: Arm, frames: np.ndarray, q: np.ndarray) -> float:
     (with the chain ``frames``) from MuJoCo's over the configurations ``q`` (N, dof)."""
     joints = packed(arm).joints
     data = mujoco.MjData(arm.model)
-    jacp, jacr = np.zeros((3, arm.model.nv)), np.zeros((3, arm.model.nv))
     rots = np.zeros((arm.dof, 9))
     anchors, axes, ee, jac = (
         np.zeros((arm.dof, 3)),
@@ -32,24 +32,16 @@ def worst_deviation(arm: Arm, frames: np.ndarray, q: np.ndarray) -> float:
     )
     worst = 0.0
     for row in q:
-        data.qpos[:] = arm.qpos(row)
-        mujoco.mj_kinematics(arm.model, data)
-        mujoco.mj_comPos(arm.model, data)
-        if arm.ee_kind == "site":
-            mujoco.mj_jacSite(arm.model, data, jacp, jacr, arm.ee_id)
-            pos, mat = data.site_xpos[arm.ee_id], data.site_xmat[arm.ee_id]
-        else:
-            mujoco.mj_jacBody(arm.model, data, jacp, jacr, arm.ee_id)
-            pos, mat = data.xpos[arm.ee_id], data.xmat[arm.ee_id]
+        _, pos, mat, mj_jac = mujoco_kinematics(arm, row, data)
         forward(frames, joints, row, 0, rots, anchors, axes, ee)
         jacobian(joints, anchors, axes, ee, jac)
         worst = max(
             worst,
             np.abs(ee[9:] - pos).max(),
-            np.abs(ee[:9] - mat).max(),
+            np.abs(ee[:9] - mat.reshape(-1)).max(),
             np.abs(anchors - data.xanchor[arm.joint_ids]).max(),
             np.abs(axes - data.xaxis[arm.joint_ids]).max(),
-            np.abs(jac - np.vstack([jacp, jacr])[:, arm.dof_adr]).max(),
+            np.abs(jac - mj_jac).max(),
         )
     return float(worst)
 
