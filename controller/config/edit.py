@@ -10,9 +10,6 @@ import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 
-import tomlkit
-import tomlkit.exceptions
-
 from reachctl.controller.config.load import load_config
 from reachctl.controller.errors import ConfigError
 
@@ -20,6 +17,9 @@ from reachctl.controller.errors import ConfigError
 def changed_text(path: Path, joints: Mapping[str, Mapping[str, object]]) -> str:
     """The text of configuration ``path`` with each ``[[joints]]`` entry named in ``joints``
     given those keys' values."""
+    import tomlkit  # here, not at the top: only calibration edits a file, every command starts
+    import tomlkit.exceptions
+
     text = path.read_text(encoding="utf-8")
     try:
         document = tomlkit.parse(text)
