@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 
 import pytest
@@ -79,6 +80,10 @@ def test_read_1_2_4_bytes(sdk: Sdk) -> None:
     assert int.from_bytes(bytes(data[4:]), "little") == 1000
 
 
+STATUS_BYTES = 11
+"""A status packet with no parameters: header 4, ID, length 2, instruction, error, CRC 2."""
+
+
 def test_write_1_2_4_bytes(sdk: Sdk) -> None:
     bus, port, ph = sdk
     assert ph.write1ByteTxRx(port, 1, LED, 1) == (COMM_SUCCESS, 0)
@@ -93,6 +98,11 @@ def test_write_1_2_4_bytes(sdk: Sdk) -> None:
     assert ph.write1ByteTxOnly(port, 1, LED, 0) == COMM_SUCCESS
     # its late status must be on the line before the read, which then clears it
     assert bus.wait_answered(before + 1, timeout=5.0)
+    # bytes written on the master reach the slave a little later (the pty hands them over)
+    deadline = time.monotonic() + 5.0
+    while port.getBytesAvailable() < STATUS_BYTES and time.monotonic() < deadline:
+        time.sleep(0.001)
+    assert port.getBytesAvailable() == STATUS_BYTES
     assert ph.read1ByteTxRx(port, 1, LED) == (0, COMM_SUCCESS, 0)
 
 
