@@ -43,8 +43,12 @@ REFERENCE_EVERY = 250
 during the row (their median is printed beside it)."""
 BATCH_THREADS = 2
 """Threads of the solve_batch row (the goal is stated for 2 cores)."""
-BATCH_RUNS = 3
-"""Runs of the solve_batch row; the median is printed."""
+BATCH_RUNS = 5
+"""Runs of the solve_batch row, each after its own reference (2,000 mj_kinematics); the medians
+of the times and of the ratios are printed."""
+BATCH_REST = 0.05
+"""Seconds of rest before a run's reference, so that the threads of the run before have stopped
+spinning and do not slow it."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -276,21 +280,23 @@ def _batch(args: argparse.Namespace) -> dict:
     numba.set_num_threads(threads)
     q, _ = _targets(arm, args.batch_n, np.random.default_rng([args.seed, 7]), False)
     pos = forward_batch(arm, q).pos
-    reference = _reference_us(Truth(arm), 1000)  # before the threads start (they may spin)
+    truth = Truth(arm)
     solve_batch(arm, pos[:100])
-    runs = []
+    runs, ratios = [], []
     for _ in range(BATCH_RUNS):
+        time.sleep(BATCH_REST)
+        reference = _reference_us(truth, 2000)
         start = time.perf_counter()
         res = solve_batch(arm, pos, pos_tol=POSE_TOL)
-        runs.append(time.perf_counter() - start)
-    elapsed = float(np.median(runs))
-    per_solve = elapsed / args.batch_n * 1e6
+        runs.append((time.perf_counter() - start) / args.batch_n * 1e6)
+        ratios.append(runs[-1] / reference)
+    per_solve, ratio = float(np.median(runs)), float(np.median(ratios))
     print(
         f"solve_batch: arm6, {args.batch_n} position targets at 1e-5 m on {threads} threads"
-        f" (median of {BATCH_RUNS} runs):"
-        f" {per_solve:.2f} µs per solve = {per_solve / reference:.1f}× ref ({reference:.2f} µs),"
-        f" {100 * res.converged.mean():.2f} % converged, {res.iterations.mean():.1f} steps"
+        f" (median of {BATCH_RUNS} runs): {per_solve:.2f} µs per solve = {ratio:.1f}× ref"
+        f" ({per_solve / ratio:.2f} µs), {100 * res.converged.mean():.2f} % converged,"
+        f" {res.iterations.mean():.1f} steps"
     )
     return {"arm": "arm6", "n": args.batch_n, "threads": threads, "per_solve_us": per_solve,
-            "reference_us": reference, "solves_per_s": args.batch_n / elapsed,
-            "converged": float(res.converged.mean())}  # fmt: skip
+            "reference_us": per_solve / ratio, "vs_reference": ratio,
+            "solves_per_s": 1e6 / per_solve, "converged": float(res.converged.mean())}  # fmt: skip

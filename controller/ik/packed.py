@@ -25,7 +25,8 @@ from reachctl.controller.ik.wrap import wrapping
 from reachctl.controller.model.arm import Arm
 
 Q_REF = 0
-"""Column of ``joints``: MuJoCo's qpos0 of the joint: its motion is q - Q_REF."""
+"""Column of ``joints``: the joint's motion in its packed frame is q - Q_REF (MuJoCo's qpos0,
+for a hinge less the turn of the frame after it: :func:`_frames`)."""
 LOWER, UPPER = 1, 2
 """Joint limits (∓inf where not limited)."""
 BOX_LOWER, BOX_UPPER = 3, 4
@@ -37,6 +38,9 @@ SLIDE = 7
 WRAPS = 8
 """1 for a hinge whose range is a full turn (it wraps instead of stopping)."""
 JOINT_COLUMNS = 9
+COS_TWIST, SIN_TWIST, COS_TURN, SIN_TURN = 0, 1, 2, 3
+"""Columns of the rows 1 to dof - 1 of ``frames``: the twist about x (cos, sin) after the shift,
+and the turn about z before it when the joint before is a slide (:func:`_frames`)."""
 
 POS_TOL, ROT_TOL, TIME_LIMIT, MAX_ITER, SEED = 0, 1, 2, 3, 4
 """Entries of a solve's parameters (float64): tolerances (m, rad), seconds (inf: none), the
@@ -140,24 +144,62 @@ def _aligning(axes: np.ndarray) -> np.ndarray:
     return turn
 
 
-def _frames(arm: Arm) -> np.ndarray:
-    """The fixed transforms between joint frames turned to their axes: F_k' = A_(k-1)ᵀ F_k A_k
-    (A_k of :func:`_aligning`, the world and the end effector unturned)."""
-    rot = np.asarray(arm.fixed_rot, dtype=float).reshape(arm.dof + 1, 3, 3)
-    pos = np.asarray(arm.fixed_pos, dtype=float).reshape(arm.dof + 1, 3)
-    turns = _aligning(np.asarray(arm.axes, dtype=float).reshape(arm.dof, 3))
+def _about_z(c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """(k, 3, 3) turns about z with cosines ``c`` and sines ``s`` (k,)."""
+    turn = np.zeros((len(c), 3, 3))
+    turn[:, 0, 0], turn[:, 0, 1], turn[:, 1, 0], turn[:, 1, 1] = c, -s, s, c
+    turn[:, 2, 2] = 1.0
+    return turn
+
+
+def _frames(arm: Arm) -> tuple[np.ndarray, np.ndarray]:
+    """The frames table and each joint's turn γ (rad, added to its motion).
+
+    The fixed transforms between joint frames turned to their axes are F_k' = A_(k-1)ᵀ F_k A_k
+    (A_k of :func:`_aligning`, the world and the end effector unturned). Each joint frame k >= 1
+    is then turned about its axis by the β_k that zeroes the first entry of the third row of
+    F_k's rotation: R_k'' = Rz(-β_(k-1)) R_k' Rz(β_k) = Rz(γ_k) Rx(α_k) (a rotation whose third
+    row starts with 0 has that form). The turn Rz(γ_k) commutes with the previous joint's motion
+    and moves before the shift (which it turns by -γ_k): a hinge adds γ_k to its angle (its
+    Q_REF less γ_k), a slide keeps it as COS_TURN, SIN_TURN (1, 0 after a hinge)."""
+    n = arm.dof
+    rot = np.asarray(arm.fixed_rot, dtype=float).reshape(n + 1, 3, 3)
+    pos = np.asarray(arm.fixed_pos, dtype=float).reshape(n + 1, 3)
+    turns = _aligning(np.asarray(arm.axes, dtype=float).reshape(n, 3))
     after = np.concatenate([turns, np.eye(3)[None]])
     before = np.concatenate([np.eye(3)[None], turns])
     rot = before.transpose(0, 2, 1) @ rot @ after
     pos = np.einsum("kji,kj->ki", before, pos)
-    return np.ascontiguousarray(np.hstack([rot.reshape(arm.dof + 1, 9), pos]))
+    row, cos_b, sin_b = rot[1:n, 2, :2], np.ones(n), np.zeros(n)  # β_0 = 0
+    length = np.hypot(row[:, 0], row[:, 1])
+    tilted = length > 0.0
+    cos_b[1:][tilted] = row[tilted, 1] / length[tilted]
+    sin_b[1:][tilted] = -row[tilted, 0] / length[tilted]
+    spin = _about_z(cos_b, sin_b)  # Rz(β_k), k = 0 .. n-1
+    left = spin.transpose(0, 2, 1)  # Rz(-β_(k-1)) of frame k = 1 .. n
+    rot[1:] = left @ rot[1:]
+    rot[1:n] = rot[1:n] @ spin[1:]
+    pos[1:] = np.einsum("kij,kj->ki", left, pos[1:])
+    gamma = np.arctan2(rot[1:n, 1, 0], rot[1:n, 0, 0])
+    pos[1:n] = np.einsum("kji,kj->ki", _about_z(np.cos(gamma), np.sin(gamma)), pos[1:n])
+    slide = np.asarray(arm.is_slide, dtype=bool)[: n - 1]
+    table = np.zeros((n + 1, 12))
+    table[:, 9:] = pos
+    table[[0, n], :9] = rot[[0, n]].reshape(2, 9)
+    table[1:n, COS_TWIST], table[1:n, SIN_TWIST] = rot[1:n, 2, 2], rot[1:n, 2, 1]
+    table[1:n, COS_TURN] = np.where(slide, np.cos(gamma), 1.0)
+    table[1:n, SIN_TURN] = np.where(slide, np.sin(gamma), 0.0)
+    offset = np.zeros(n)
+    offset[: n - 1] = np.where(slide, 0.0, gamma)
+    return table, offset
 
 
-def _joints(arm: Arm) -> np.ndarray:
+def _joints(arm: Arm, offset: np.ndarray) -> np.ndarray:
+    """The joints table; ``offset``: each joint's turn γ in its packed frame (rad)."""
     wraps = wrapping(arm)
     span_lo, span_hi = arm.span
     table = np.empty((arm.dof, JOINT_COLUMNS))
-    table[:, Q_REF] = arm.q_ref
+    table[:, Q_REF] = np.asarray(arm.q_ref, dtype=float) - offset
     table[:, LOWER] = arm.lower
     table[:, UPPER] = arm.upper
     table[:, BOX_LOWER] = np.where(wraps, -np.inf, arm.lower)
@@ -182,8 +224,9 @@ def _build(arm: Arm) -> Packed:
         parts.append(chain[at : at + size])
         at += size
     frames, joints, atlas_, params, out, work = parts
-    frames[:] = _frames(arm).ravel()
-    joints[:] = _joints(arm).ravel()
+    frame_table, offset = _frames(arm)
+    frames[:] = frame_table.ravel()
+    joints[:] = _joints(arm, offset).ravel()
     atlas_[:] = table.ravel()
     packed = Packed(
         dof=dof,

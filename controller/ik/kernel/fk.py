@@ -1,10 +1,11 @@
 """Forward kinematics, the geometric Jacobian and the pose error of a packed chain, compiled.
 
 The end-effector pose is F0 M0(q0) F1 M1(q1) ... F(n-1) M(n-1)(q(n-1)) Fn, the fixed transforms
-F of ``frames`` (whose joint frames have the joint's axis as z, :mod:`ik.packed`) and the joint
-motions M (a turn about z by q - q_ref for a hinge, a shift along z for a slide). A joint's
-anchor is the position after F_k, its world axis the third column of the frame's rotation.
-World frame, metres, radians; rotations row-major in flat arrays.
+F of ``frames`` and the joint motions M (a turn about z by q - Q_REF for a hinge, a shift along
+z for a slide; each joint frame has its joint's axis as z). F0 and Fn are general; F1 to F(n-1)
+are a shift, then a twist about x (:mod:`ik.packed`), and after a slide a turn about z first. A
+joint's anchor is the position after F_k, its world axis the third column of the frame's
+rotation. World frame, metres, radians; rotations row-major in flat arrays.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ import math
 import numba
 import numpy as np
 
-from reachctl.controller.ik.packed import Q_REF, SLIDE
+from reachctl.controller.ik.kernel.trig import joint_turns
+from reachctl.controller.ik.packed import COS_TURN, COS_TWIST, Q_REF, SIN_TURN, SIN_TWIST, SLIDE
 
 
 @numba.njit(cache=True)
@@ -29,6 +31,16 @@ def _times(r: tuple, m: tuple) -> tuple:
     )  # fmt: skip
 
 
+@numba.njit(cache=True, inline="always")
+def _turned(r: tuple, c: float, s: float) -> tuple:
+    """The row-major rotation ``r`` (9-tuple) times a turn about z with cosine c and sine s."""
+    return (
+        c * r[0] + s * r[1], c * r[1] - s * r[0], r[2],
+        c * r[3] + s * r[4], c * r[4] - s * r[3], r[5],
+        c * r[6] + s * r[7], c * r[7] - s * r[6], r[8],
+    )  # fmt: skip
+
+
 @numba.njit(cache=True)
 def _rotation(frames: np.ndarray, k: int) -> tuple:
     """Row k's first 9 entries (a rotation, row-major) as a 9-tuple."""
@@ -36,46 +48,52 @@ def _rotation(frames: np.ndarray, k: int) -> tuple:
     return (f[k, 0], f[k, 1], f[k, 2], f[k, 3], f[k, 4], f[k, 5], f[k, 6], f[k, 7], f[k, 8])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def forward(
     frames: np.ndarray, joints: np.ndarray, q: np.ndarray, start: int, rots: np.ndarray,
-    anchors: np.ndarray, axes: np.ndarray, ee: np.ndarray,
+    anchors: np.ndarray, axes: np.ndarray, ee: np.ndarray, cs: np.ndarray, sn: np.ndarray,
 ) -> None:  # fmt: skip
     """Joint anchors and world axes (dof, 3), each joint frame's rotation before its motion
     ``rots`` (dof, 9, row-major) and the end-effector pose ``ee`` (12,): rotation row-major, then
     position, at configuration ``q``. From joint ``start`` on: the entries of the joints before
     it are kept (they do not depend on the joints from ``start`` on; ``rots`` must hold those of
     an earlier call). An empty ``rots`` (0, 9) is not written: a solver that never starts from
-    a joint is spared its stores."""
-    keep = rots.shape[0] != 0
+    a joint is spared its stores. ``cs``, ``sn`` (dof,): scratch for the turns' cos and sin."""
+    keep, n = rots.shape[0] != 0, q.shape[0]
+    joint_turns(joints, q, start, cs, sn)
     if start == 0:
         r = _rotation(frames, 0)
         px, py, pz = frames[0, 9], frames[0, 10], frames[0, 11]
     else:
         r = _rotation(rots, start)
         px, py, pz = anchors[start, 0], anchors[start, 1], anchors[start, 2]
-    for k in range(start, q.shape[0]):
+    for k in range(start, n):
         wx, wy, wz = r[2], r[5], r[8]
         anchors[k, 0], anchors[k, 1], anchors[k, 2] = px, py, pz
         axes[k, 0], axes[k, 1], axes[k, 2] = wx, wy, wz
         if keep:
             for i in range(9):
                 rots[k, i] = r[i]
-        t = q[k] - joints[k, Q_REF]
         if joints[k, SLIDE] != 0.0:
+            t = q[k] - joints[k, Q_REF]
             px, py, pz = px + wx * t, py + wy * t, pz + wz * t
+            c, s = (frames[k + 1, COS_TURN], frames[k + 1, SIN_TURN]) if k + 1 < n else (1.0, 0.0)
         else:
-            c, s = math.cos(t), math.sin(t)
-            r = (
-                c * r[0] + s * r[1], c * r[1] - s * r[0], r[2],
-                c * r[3] + s * r[4], c * r[4] - s * r[3], r[5],
-                c * r[6] + s * r[7], c * r[7] - s * r[6], r[8],
-            )  # fmt: skip
+            c, s = cs[k], sn[k]
+        r = _turned(r, c, s)
         fx, fy, fz = frames[k + 1, 9], frames[k + 1, 10], frames[k + 1, 11]
         px += r[0] * fx + r[1] * fy + r[2] * fz
         py += r[3] * fx + r[4] * fy + r[5] * fz
         pz += r[6] * fx + r[7] * fy + r[8] * fz
-        r = _times(r, _rotation(frames, k + 1))
+        if k + 1 < n:
+            c, s = frames[k + 1, COS_TWIST], frames[k + 1, SIN_TWIST]
+            r = (
+                r[0], c * r[1] + s * r[2], c * r[2] - s * r[1],
+                r[3], c * r[4] + s * r[5], c * r[5] - s * r[4],
+                r[6], c * r[7] + s * r[8], c * r[8] - s * r[7],
+            )  # fmt: skip
+        else:
+            r = _times(r, _rotation(frames, n))
     for i in range(9):
         ee[i] = r[i]
     ee[9], ee[10], ee[11] = px, py, pz

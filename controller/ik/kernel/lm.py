@@ -2,7 +2,9 @@
 
 Each step linearises at q and minimises |e + J dq|² + λ|dq|² within the joint limits: the box-
 constrained QP of (JᵀJ + λI, Jᵀe) (:func:`linalg.box_qp`), tried again with λ grown until a
-step lowers |e|². A joint whose range is a full turn is left out of the box (the solve wraps it).
+step lowers |e|². For a position target on a chain of more than three joints the same step is
+first solved in row space, a 3×3 system (:func:`_row_step`), and kept where it lies within the
+box (most steps): the QP is formed only when it does not. A joint whose range is a full turn is left out of the box (the solve wraps it).
 A redundant chain is pulled towards q0 in the damped null space of J: adding -λ·c/(1 + λ)·(q0 -
 q) to Jᵀe moves it by about c·(q0 - q) along the null space. After ACCEL_AFTER steps each step
 gets its geodesic acceleration (Transtrum and Sethna): the curvature along dq from one more
@@ -61,7 +63,18 @@ def evaluate(
     a forward kinematics from a later joint starts from) and its pose error w.e: (|e|², squared
     position and orientation errors)."""
     w = carve(ws)
-    forward(frames, joints, q, 0, w.rots if rotations else w.rots[:0], w.anchors, w.axes, w.ee)
+    forward(
+        frames,
+        joints,
+        q,
+        0,
+        w.rots if rotations else w.rots[:0],
+        w.anchors,
+        w.axes,
+        w.ee,
+        w.cos,
+        w.sin,
+    )
     pos2, rot2 = pose_error(w.ee, tp, w.trot, full, w.e)
     return pos2 + rot2, pos2, rot2
 
@@ -113,8 +126,8 @@ def damping_taken(lam: float, err: float, err_new: float, predicted: float, sure
 
 
 @numba.njit(cache=True, inline="always")
-def _normal(ws: np.ndarray, rows: int, n: int) -> None:
-    """w.a = JᵀJ and w.grad = Jᵀe over the task's ``rows``."""
+def _gradient(ws: np.ndarray, rows: int, n: int) -> None:
+    """w.grad = Jᵀe over the task's ``rows``."""
     w = carve(ws)
     jac, e = w.jac, w.e
     for i in range(n):
@@ -122,12 +135,75 @@ def _normal(ws: np.ndarray, rows: int, n: int) -> None:
         for r in range(rows):
             s += jac[r, i] * e[r]
         w.grad[i] = s
+
+
+@numba.njit(cache=True, inline="always")
+def _normal(ws: np.ndarray, rows: int, n: int) -> None:
+    """w.a = JᵀJ over the task's ``rows``."""
+    w = carve(ws)
+    jac = w.jac
+    for i in range(n):
         for k in range(i, n):
             s = 0.0
             for r in range(rows):
                 s += jac[r, i] * jac[r, k]
             w.a[i, k] = s
             w.a[k, i] = s
+
+
+@numba.njit(cache=True, inline="always")
+def _gram(ws: np.ndarray, n: int, pulled: bool) -> None:
+    """w.gram = J Jᵀ of the position rows and w.jz = J z (0 unless ``pulled``)."""
+    w = carve(ws)
+    jac, g = w.jac, w.gram
+    at = 0
+    for r in range(3):
+        for c in range(r, 3):
+            s = 0.0
+            for i in range(n):
+                s += jac[r, i] * jac[c, i]
+            g[at] = s
+            at += 1
+        s = 0.0
+        if pulled:
+            for i in range(n):
+                s += jac[r, i] * w.z[i]
+        w.jz[r] = s
+
+
+@numba.njit(cache=True, inline="always")
+def _row_step(joints: np.ndarray, ws: np.ndarray, pull: float, lam: float) -> bool:
+    """The step of a position target on a redundant chain by its 3×3 row-space system, when it
+    lies within the box: dq = c·z - Jᵀ(JJᵀ + λI)⁻¹(e + c·Jz), c = pull/(1 + λ), which equals
+    -(JᵀJ + λI)⁻¹(Jᵀe - λc·z) (push-through: (JᵀJ + λI)⁻¹Jᵀ = Jᵀ(JJᵀ + λI)⁻¹, and
+    (JᵀJ + λI)⁻¹ = (I - Jᵀ(JJᵀ + λI)⁻¹J)/λ). Into w.dq; False where JJᵀ + λI is not positive
+    definite or the step leaves the box (the full QP is due)."""
+    w = carve(ws)
+    g, jac, e, jz = w.gram, w.jac, w.e, w.jz
+    c = pull / (1.0 + lam)
+    d0 = g[0] + lam  # JJᵀ + λI = L D Lᵀ
+    if not d0 > 0.0:
+        return False
+    l10, l20 = g[1] / d0, g[2] / d0
+    d1 = g[3] + lam - l10 * g[1]
+    if not d1 > 0.0:
+        return False
+    l21 = (g[4] - l20 * g[1]) / d1
+    d2 = g[5] + lam - l20 * g[2] - l21 * l21 * d1
+    if not d2 > 0.0:
+        return False
+    y0 = e[0] + c * jz[0]
+    y1 = e[1] + c * jz[1] - l10 * y0
+    y2 = e[2] + c * jz[2] - l20 * y0 - l21 * y1
+    x2 = y2 / d2
+    x1 = y1 / d1 - l21 * x2
+    x0 = y0 / d0 - l10 * x1 - l20 * x2
+    inside = True
+    for i in range(w.q.shape[0]):
+        dq = c * w.z[i] - (jac[0, i] * x0 + jac[1, i] * x1 + jac[2, i] * x2)
+        w.dq[i] = dq
+        inside = inside and joints[i, BOX_LOWER] - w.q[i] <= dq <= joints[i, BOX_UPPER] - w.q[i]
+    return inside
 
 
 @numba.njit(cache=True)
@@ -190,6 +266,47 @@ def _record(hist: np.ndarray, count: int, err: float) -> int:
     return count
 
 
+@numba.njit(cache=True, inline="always")
+def _linearise(
+    joints: np.ndarray, ws: np.ndarray, q0: np.ndarray, err: float, pull_gain: float, rows: int,
+    curved: bool,
+) -> tuple[float, bool]:  # fmt: skip
+    """The Jacobian, Jᵀe, the pull towards ``q0`` (w.z) and either JJᵀ (a position target on a
+    redundant chain, solved in row space) or JᵀJ at w.q: (the pull's gain, whether row space)."""
+    w = carve(ws)
+    n = w.q.shape[0]
+    jacobian(joints, w.anchors, w.axes, w.ee, w.jac)
+    _gradient(ws, rows, n)
+    pull = 0.0
+    if pull_gain and err > PULL_UNTIL:
+        pull = pull_gain * min(1.0, math.sqrt(err))
+        for i in range(n):
+            w.z[i] = q0[i] - w.q[i]
+    if curved:
+        w.e_here[:] = w.e
+    rowwise = rows == 3 and n > 3 and not curved
+    if rowwise:
+        _gram(ws, n, pull != 0.0)
+    else:
+        _normal(ws, rows, n)
+    return pull, rowwise
+
+
+@numba.njit(cache=True, inline="always")
+def _step(
+    joints: np.ndarray, ws: np.ndarray, rows: int, pull: float, lam: float, rowwise: bool
+) -> tuple[bool, bool]:
+    """The step w.dq at λ: in row space where it stays within the box, else the box-constrained
+    QP (JᵀJ formed on the first need). (Whether a step was found, whether still row space.)"""
+    w = carve(ws)
+    if rowwise:
+        if _row_step(joints, ws, pull, lam):
+            return True, True
+        _normal(ws, rows, w.q.shape[0])
+    _setup_step(joints, ws, pull, lam)
+    return box_qp(w.al, w.gpull, w.box_lo, w.box_hi, w.dq, w.free, w.chol), False
+
+
 @numba.njit(cache=True)
 def descend(
     frames: np.ndarray, joints: np.ndarray, ws: np.ndarray, s: tuple, budget: int, stall: bool,
@@ -215,19 +332,11 @@ def descend(
             window_err, window_end = err, steps + STALL_WINDOW
         if steps >= budget or past(deadline, w.clock):
             return err, False, steps, count
-        jacobian(joints, w.anchors, w.axes, w.ee, w.jac)
-        _normal(ws, rows, n)
-        pull = 0.0
-        if pull_gain and err > PULL_UNTIL:
-            pull = pull_gain * min(1.0, math.sqrt(err))
-            for i in range(n):
-                w.z[i] = q0[i] - w.q[i]
         curved = steps >= ACCEL_AFTER
-        if curved:
-            w.e_here[:] = w.e
+        pull, rowwise = _linearise(joints, ws, q0, err, pull_gain, rows, curved)
         while True:
-            _setup_step(joints, ws, pull, lam)
-            if box_qp(w.al, w.gpull, w.box_lo, w.box_hi, w.dq, w.free, w.chol):
+            stepped, rowwise = _step(joints, ws, rows, pull, lam, rowwise)
+            if stepped:
                 err_new, norm = _try(frames, joints, ws, tp, full, rows, curved)
                 steps += 1
                 if err_new < err:

@@ -191,7 +191,7 @@ def fabrik_pass(
         _reach_inward(ws, n, tp, wrist)
     for i in range(n):
         if i:
-            forward(frames, joints, q, i - 1, w.rots, w.anchors, w.axes, w.ee)  # joint i - 1 moved
+            forward(frames, joints, q, i - 1, w.rots, w.anchors, w.axes, w.ee, w.cos, w.sin)
             _points(ws, n)
         cos_term, sin_term = _fit(ws, i, n, end_weight)
         if cos_term == 0.0 and sin_term == 0.0:

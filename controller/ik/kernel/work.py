@@ -39,11 +39,18 @@ class Work(NamedTuple):
     q0: np.ndarray
     """The start within the limits (the null-space pull's goal)."""
     free: np.ndarray
+    cos: np.ndarray
+    """(dof,) the cosines of the joint turns (:func:`fk.forward`'s scratch)."""
     before: np.ndarray
+    sin: np.ndarray
+    """(dof,) their sines."""
     e: np.ndarray
     e_here: np.ndarray
     probe: np.ndarray
-    jdq: np.ndarray
+    gram: np.ndarray
+    """(6,) J Jᵀ of a position target's rows (xx, xy, xz, yy, yz, zz)."""
+    jz: np.ndarray
+    """(6,) J z, the pull's direction seen by the task's rows."""
     jac: np.ndarray
     a: np.ndarray
     al: np.ndarray
@@ -120,7 +127,7 @@ def carve(ws: np.ndarray) -> Work:
     it where they start: the views of one Work handed between functions would be copied member
     by member at every call, the buffer is one array."""
     n, atlas_size = int(ws[0]), int(ws[1])
-    six, jac = WORK_HEADER + 16 * n, WORK_HEADER + 16 * n + 24
+    six, jac = WORK_HEADER + 17 * n, WORK_HEADER + 17 * n + 30
     mat, frame = jac + 6 * n, jac + 6 * n + 3 * n * n
     ee = frame + 6 * n
     dist = ee + 21
@@ -132,9 +139,10 @@ def carve(ws: np.ndarray) -> Work:
         _vector(ws, h + 3 * n, n), _vector(ws, h + 4 * n, n), _vector(ws, h + 5 * n, n),
         _vector(ws, h + 6 * n, n), _vector(ws, h + 7 * n, n), _vector(ws, h + 8 * n, n),
         _vector(ws, h + 9 * n, n), _vector(ws, h + 10 * n, n), _vector(ws, h + 11 * n, n),
-        _vector(ws, h + 12 * n, n), _vector(ws, h + 13 * n, n), _vector(ws, h + 15 * n, n),
+        _vector(ws, h + 12 * n, n), _vector(ws, h + 13 * n, n), _vector(ws, h + 14 * n, n),
+        _vector(ws, h + 15 * n, n), _vector(ws, h + 16 * n, n),
         _vector(ws, six, 6), _vector(ws, six + 6, 6), _vector(ws, six + 12, 6),
-        _vector(ws, six + 18, 6),
+        _vector(ws, six + 18, 6), _vector(ws, six + 24, 6),
         _matrix(ws, jac, 6, n),
         _matrix(ws, mat, n, n), _matrix(ws, mat + n * n, n, n),
         _matrix(ws, mat + 2 * n * n, n, n),

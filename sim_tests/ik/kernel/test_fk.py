@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from reachctl.controller.ik.kernel.fk import forward, jacobian, pose_error, quat_to_matrix
-from reachctl.controller.ik.packed import packed
+from reachctl.controller.ik.packed import COS_TWIST, SIN_TURN, SIN_TWIST, packed
 from reachctl.controller.model.arm import Arm, load_arm
 from sim_tests.mujoco_truth import mujoco_kinematics
 
@@ -30,10 +30,11 @@ def worst_deviation(arm: Arm, frames: np.ndarray, q: np.ndarray) -> float:
         np.zeros(12),
         np.zeros((6, arm.dof)),
     )
+    scratch = np.zeros(arm.dof), np.zeros(arm.dof)
     worst = 0.0
     for row in q:
         _, pos, mat, mj_jac = mujoco_kinematics(arm, row, data)
-        forward(frames, joints, row, 0, rots, anchors, axes, ee)
+        forward(frames, joints, row, 0, rots, anchors, axes, ee, *scratch)
         jacobian(joints, anchors, axes, ee, jac)
         worst = max(
             worst,
@@ -57,30 +58,35 @@ def test_forward_from_a_joint_on_is_the_whole_forward(any_arm: Arm) -> None:
     rng = np.random.default_rng(5)
     whole = [np.zeros((arm.dof, 9)), np.zeros((arm.dof, 3)), np.zeros((arm.dof, 3)), np.zeros(12)]
     part = [np.zeros((arm.dof, 9)), np.zeros((arm.dof, 3)), np.zeros((arm.dof, 3)), np.zeros(12)]
+    scratch = np.zeros(arm.dof), np.zeros(arm.dof)
     lower, upper = arm.span
     for _ in range(20):
         q = rng.uniform(lower, upper)
-        forward(p.frames, p.joints, q, 0, *part)
+        forward(p.frames, p.joints, q, 0, *part, *scratch)
         start = int(rng.integers(arm.dof))
         q[start:] = rng.uniform(lower[start:], upper[start:])
-        forward(p.frames, p.joints, q, start, *part)
-        forward(p.frames, p.joints, q, 0, *whole)
+        forward(p.frames, p.joints, q, start, *part, *scratch)
+        forward(p.frames, p.joints, q, 0, *whole, *scratch)
         for a, b in zip(part, whole):
             assert np.array_equal(a, b)
 
 
 def test_the_check_sees_a_perturbed_transform() -> None:
-    # The comparison is not vacuous: a fixed translation off by 1e-9 m, or a joint's frame
-    # turned by 1e-9 rad, is seen.
+    # The comparison is not vacuous: a fixed translation off by 1e-9 m, a twist between joint
+    # frames or the end effector's frame turned by 1e-9 rad, is seen.
     arm = load_arm("arm6")
     q = np.random.default_rng(2).uniform(*arm.span, size=(5, arm.dof))
     moved = packed(arm).frames.copy()
     moved[3, 10] += 1e-9
     assert worst_deviation(arm, moved, q) > 5e-10
+    twisted = packed(arm).frames.copy()
+    alpha = np.arctan2(twisted[2, SIN_TWIST], twisted[2, COS_TWIST]) + 1e-9
+    twisted[2, COS_TWIST], twisted[2, SIN_TWIST] = np.cos(alpha), np.sin(alpha)
+    assert worst_deviation(arm, twisted, q) > 1e-10
     turned = packed(arm).frames.copy()
     c, s = np.cos(1e-9), np.sin(1e-9)
-    turned[2, :9] = (
-        turned[2, :9].reshape(3, 3) @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    turned[-1, :9] = (
+        turned[-1, :9].reshape(3, 3) @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
     ).ravel()
     assert worst_deviation(arm, turned, q) > 1e-10
 
@@ -151,6 +157,22 @@ def test_near_degenerate_frames_are_mujocos(
     assert worst_deviation(arm, packed(arm).frames, q) <= TOL
 
 
+def test_slides_between_twisted_hinges_are_mujocos() -> None:
+    # A slide keeps the turn about its axis that the packing gives a hinge's angle.
+    rng = np.random.default_rng(8)
+    links = [
+        (rng.uniform(-0.3, 0.3, 3).tolist(), rng.normal(size=4).tolist(), True,
+         rng.normal(size=3).tolist(), rng.uniform(-0.1, 0.1, 3).tolist(), 0.3)
+        for _ in range(6)
+    ]  # fmt: skip
+    site = (rng.uniform(-0.1, 0.1, 3).tolist(), rng.normal(size=4).tolist())
+    arm = load_arm(mujoco.MjModel.from_xml_string(random_chain(links, site)))
+    assert np.count_nonzero(arm.is_slide) == 2
+    assert abs(packed(arm).frames[3, SIN_TURN]) > 1e-3  # the slide j2 keeps a turn
+    q = np.random.default_rng(3).uniform(*arm.span, size=(50, arm.dof))
+    assert worst_deviation(arm, packed(arm).frames, q) <= TOL
+
+
 def test_the_pose_error_is_mujocos(any_arm: Arm) -> None:
     # The orientation error's size is the angle MuJoCo's mju_subQuat gives; the position error
     # is the end effector's offset from the target.
@@ -159,11 +181,12 @@ def test_the_pose_error_is_mujocos(any_arm: Arm) -> None:
     rng = np.random.default_rng(4)
     anchors, axes, ee = np.zeros((arm.dof, 3)), np.zeros((arm.dof, 3)), np.zeros(12)
     trot, e, quat, rotvec = np.zeros(9), np.zeros(6), np.zeros(4), np.zeros(3)
+    scratch = np.zeros(arm.dof), np.zeros(arm.dof)
     for row in rng.uniform(*arm.span, size=(50, arm.dof)):
         target_pos = rng.normal(size=3)
         target_quat = _unit(rng.normal(size=4).tolist())
         quat_to_matrix(target_quat, trot)
-        forward(p.frames, p.joints, row, 0, np.zeros((arm.dof, 9)), anchors, axes, ee)
+        forward(p.frames, p.joints, row, 0, np.zeros((arm.dof, 9)), anchors, axes, ee, *scratch)
         pos2, rot2 = pose_error(ee, target_pos, trot, True, e)
         mujoco.mju_mat2Quat(quat, ee[:9].copy())
         mujoco.mju_subQuat(rotvec, target_quat, quat)
