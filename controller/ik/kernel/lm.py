@@ -1,15 +1,15 @@
 """One Levenberg-Marquardt descent on a packed chain, compiled (the rules of :mod:`ik.lm`).
 
 Each step linearises at q and minimises |e + J dq|² + λ|dq|² within the joint limits: the box-
-constrained QP of (JᵀJ + λI, Jᵀe) (:func:`linalg.box_qp`), tried again with λ grown until a
-step lowers |e|². For a position target on a chain of more than three joints the same step is
-first solved in row space, a 3×3 system (:func:`_row_step`), and kept where it lies within the
-box (most steps): the QP is formed only when it does not. A joint whose range is a full turn is left out of the box (the solve wraps it).
-A redundant chain is pulled towards q0 in the damped null space of J: adding -λ·c/(1 + λ)·(q0 -
-q) to Jᵀe moves it by about c·(q0 - q) along the null space. After ACCEL_AFTER steps each step
-gets its geodesic acceleration (Transtrum and Sethna): the curvature along dq from one more
-forward kinematics at h·dq, a = -(2/h)(JᵀJ + λI)⁻¹Jᵀ((e(q + h·dq) - e)/h - J dq), added as
-a/2 where 2|a| ≤ ACCEL_RATIO·|dq|, then kept within the box.
+constrained QP of (JᵀJ + λI, Jᵀe) (:func:`linalg.box_qp`), tried again with λ grown until a step
+lowers |e|². For a position target on a chain of more than three joints the same step is first
+solved in row space, a 3×3 system (:func:`_row_step`), and kept where it lies within the box
+(most steps): the QP is formed only when it does not. A joint whose range is a full turn is left
+out of the box (the solve wraps it). A redundant chain is pulled towards q0 in the damped null
+space of J: adding -λ·c/(1 + λ)·(q0 - q) to Jᵀe moves it by about c·(q0 - q) along the null
+space. After ACCEL_AFTER steps each step gets its geodesic acceleration (Transtrum and Sethna):
+the curvature along dq from one more forward kinematics at h·dq, a = -(2/h)(JᵀJ + λI)⁻¹Jᵀ((e(q +
+h·dq) - e)/h - J dq), added as a/2 where 2|a| ≤ ACCEL_RATIO·|dq|, then kept within the box.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from reachctl.controller.ik.kernel.clock import past
 from reachctl.controller.ik.kernel.fk import forward, jacobian, pose_error
 from reachctl.controller.ik.kernel.joints import angle_within
 from reachctl.controller.ik.kernel.linalg import box_qp, cholesky, cholesky_solve
-from reachctl.controller.ik.kernel.work import carve
+from reachctl.controller.ik.kernel.work import Work, carve
 from reachctl.controller.ik.lm import (
     LAMBDA_MAX,
     LAMBDA_MIN,
@@ -49,7 +49,7 @@ ACCEL_RATIO = 0.75
 """Largest 2|a|/|dq| for which the acceleration a is added."""
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def evaluate(
     frames: np.ndarray,
     joints: np.ndarray,
@@ -126,9 +126,8 @@ def damping_taken(lam: float, err: float, err_new: float, predicted: float, sure
 
 
 @numba.njit(cache=True, inline="always")
-def _gradient(ws: np.ndarray, rows: int, n: int) -> None:
+def _gradient(w: Work, rows: int, n: int) -> None:
     """w.grad = Jᵀe over the task's ``rows``."""
-    w = carve(ws)
     jac, e = w.jac, w.e
     for i in range(n):
         s = 0.0
@@ -138,9 +137,8 @@ def _gradient(ws: np.ndarray, rows: int, n: int) -> None:
 
 
 @numba.njit(cache=True, inline="always")
-def _normal(ws: np.ndarray, rows: int, n: int) -> None:
+def _normal(w: Work, rows: int, n: int) -> None:
     """w.a = JᵀJ over the task's ``rows``."""
-    w = carve(ws)
     jac = w.jac
     for i in range(n):
         for k in range(i, n):
@@ -152,9 +150,8 @@ def _normal(ws: np.ndarray, rows: int, n: int) -> None:
 
 
 @numba.njit(cache=True, inline="always")
-def _gram(ws: np.ndarray, n: int, pulled: bool) -> None:
+def _gram(w: Work, n: int, pulled: bool) -> None:
     """w.gram = J Jᵀ of the position rows and w.jz = J z (0 unless ``pulled``)."""
-    w = carve(ws)
     jac, g = w.jac, w.gram
     at = 0
     for r in range(3):
@@ -172,13 +169,12 @@ def _gram(ws: np.ndarray, n: int, pulled: bool) -> None:
 
 
 @numba.njit(cache=True, inline="always")
-def _row_step(joints: np.ndarray, ws: np.ndarray, pull: float, lam: float) -> bool:
+def _row_step(joints: np.ndarray, w: Work, pull: float, lam: float) -> bool:
     """The step of a position target on a redundant chain by its 3×3 row-space system, when it
     lies within the box: dq = c·z - Jᵀ(JJᵀ + λI)⁻¹(e + c·Jz), c = pull/(1 + λ), which equals
     -(JᵀJ + λI)⁻¹(Jᵀe - λc·z) (push-through: (JᵀJ + λI)⁻¹Jᵀ = Jᵀ(JJᵀ + λI)⁻¹, and
     (JᵀJ + λI)⁻¹ = (I - Jᵀ(JJᵀ + λI)⁻¹J)/λ). Into w.dq; False where JJᵀ + λI is not positive
     definite or the step leaves the box (the full QP is due)."""
-    w = carve(ws)
     g, jac, e, jz = w.gram, w.jac, w.e, w.jz
     c = pull / (1.0 + lam)
     d0 = g[0] + lam  # JJᵀ + λI = L D Lᵀ
@@ -244,9 +240,8 @@ def _accelerate(
 
 
 @numba.njit(cache=True, inline="always")
-def _setup_step(joints: np.ndarray, ws: np.ndarray, pull: float, lam: float) -> None:
+def _setup_step(joints: np.ndarray, w: Work, pull: float, lam: float) -> None:
     """The damped matrix w.al = JᵀJ + λI, the box of the step and the pulled gradient."""
-    w = carve(ws)
     n = w.q.shape[0]
     for i in range(n):
         for k in range(n):
@@ -268,15 +263,14 @@ def _record(hist: np.ndarray, count: int, err: float) -> int:
 
 @numba.njit(cache=True, inline="always")
 def _linearise(
-    joints: np.ndarray, ws: np.ndarray, q0: np.ndarray, err: float, pull_gain: float, rows: int,
+    joints: np.ndarray, w: Work, q0: np.ndarray, err: float, pull_gain: float, rows: int,
     curved: bool,
 ) -> tuple[float, bool]:  # fmt: skip
     """The Jacobian, Jᵀe, the pull towards ``q0`` (w.z) and either JJᵀ (a position target on a
     redundant chain, solved in row space) or JᵀJ at w.q: (the pull's gain, whether row space)."""
-    w = carve(ws)
     n = w.q.shape[0]
     jacobian(joints, w.anchors, w.axes, w.ee, w.jac)
-    _gradient(ws, rows, n)
+    _gradient(w, rows, n)
     pull = 0.0
     if pull_gain and err > PULL_UNTIL:
         pull = pull_gain * min(1.0, math.sqrt(err))
@@ -286,24 +280,23 @@ def _linearise(
         w.e_here[:] = w.e
     rowwise = rows == 3 and n > 3 and not curved
     if rowwise:
-        _gram(ws, n, pull != 0.0)
+        _gram(w, n, pull != 0.0)
     else:
-        _normal(ws, rows, n)
+        _normal(w, rows, n)
     return pull, rowwise
 
 
 @numba.njit(cache=True, inline="always")
 def _step(
-    joints: np.ndarray, ws: np.ndarray, rows: int, pull: float, lam: float, rowwise: bool
+    joints: np.ndarray, w: Work, rows: int, pull: float, lam: float, rowwise: bool
 ) -> tuple[bool, bool]:
     """The step w.dq at λ: in row space where it stays within the box, else the box-constrained
     QP (JᵀJ formed on the first need). (Whether a step was found, whether still row space.)"""
-    w = carve(ws)
     if rowwise:
-        if _row_step(joints, ws, pull, lam):
+        if _row_step(joints, w, pull, lam):
             return True, True
-        _normal(ws, rows, w.q.shape[0])
-    _setup_step(joints, ws, pull, lam)
+        _normal(w, rows, w.q.shape[0])
+    _setup_step(joints, w, pull, lam)
     return box_qp(w.al, w.gpull, w.box_lo, w.box_hi, w.dq, w.free, w.chol), False
 
 
@@ -324,7 +317,7 @@ def descend(
     nu, steps = NU_START, 0
     window_err, window_end = err, STALL_WINDOW if stall else budget
     while True:
-        if err <= both2 or (err <= either2 and _met(ws, pos2_tol, rot2_tol)):
+        if err <= both2 or (err <= either2 and _met(w, pos2_tol, rot2_tol)):
             return err, True, steps, count
         if steps >= window_end:
             if err > STALL_RATIO * window_err and err > PATIENT_ERROR:
@@ -333,9 +326,9 @@ def descend(
         if steps >= budget or past(deadline, w.clock):
             return err, False, steps, count
         curved = steps >= ACCEL_AFTER
-        pull, rowwise = _linearise(joints, ws, q0, err, pull_gain, rows, curved)
+        pull, rowwise = _linearise(joints, w, q0, err, pull_gain, rows, curved)
         while True:
-            stepped, rowwise = _step(joints, ws, rows, pull, lam, rowwise)
+            stepped, rowwise = _step(joints, w, rows, pull, lam, rowwise)
             if stepped:
                 err_new, norm = _try(frames, joints, ws, tp, full, rows, curved)
                 steps += 1
@@ -381,9 +374,8 @@ def _try(
 
 
 @numba.njit(cache=True, inline="always")
-def _met(ws: np.ndarray, pos2_tol: float, rot2_tol: float) -> bool:
+def _met(w: Work, pos2_tol: float, rot2_tol: float) -> bool:
     """Whether the error w.e is within both tolerances."""
-    w = carve(ws)
     e = w.e
     pos2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
     rot2 = e[3] * e[3] + e[4] * e[4] + e[5] * e[5]
