@@ -2,10 +2,12 @@
 
 ``packed(arm)`` (built on first use, kept with the arm) holds the chain as three float64 tables
 read from the Arm (whose figures are MuJoCo's compiled arrays): ``frames`` (dof + 1, 12), the
-fixed transforms as a row-major rotation (columns 0-8) and a translation (9-11), from the
-previous joint frame (or the world) to the next, each joint frame turned so that its axis is
-its z axis (a hinge's motion is then a turn about z, a slide's a shift along z: fewer products
-in the forward kinematics); ``joints`` (dof, JOINT_COLUMNS), one row per joint with the columns
+fixed transforms from the previous joint frame (or the world) to the next, each joint frame
+turned so that its axis is its z axis (a hinge's motion is then a turn about z, a slide's a
+shift along z) and then about that axis so that the transform between two joints is a shift
+and a twist about x (:func:`_frames`): the first and last rows hold a row-major rotation
+(columns 0-8), the others the twist (COS_TWIST, SIN_TWIST, and a turn after a slide), every
+row its shift (columns 9-11); ``joints`` (dof, JOINT_COLUMNS), one row per joint with the columns
 named below; ``atlas`` (ATLAS_SIZE, dof + 7), the restart atlas's
 configurations, end-effector positions and quaternions (:mod:`ik.atlas`). It also holds the
 preallocated buffers of one solve, so that a single solve allocates nothing but its result.
