@@ -4,8 +4,8 @@ Each angle is reduced by its nearest multiple k of π/2 in three parts (Cody and
 two parts carry 33 bits, so that k times them is exact for |k| < 2²⁰), then fdlibm's minimax
 polynomials on [-π/4, π/4] (error below 2⁻⁵⁸ relative) are swapped and signed by k's quadrant,
 without branches: the loop runs in SIMD lanes. The results are within about an ulp of the C
-library's, at about a sixth of its cost for a 6-joint chain (whose sincos calls run one by one).
-A chain with an angle beyond LARGE goes to the C library.
+library's, at about half the cost of its sincos calls, which run one joint at a time. A chain
+with an angle beyond LARGE goes to the C library.
 """
 
 from __future__ import annotations
