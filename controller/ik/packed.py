@@ -182,17 +182,17 @@ def _frames(arm: Arm) -> tuple[np.ndarray, np.ndarray]:
     rot[1:] = left @ rot[1:]
     rot[1:n] = rot[1:n] @ spin[1:]
     pos[1:] = np.einsum("kij,kj->ki", left, pos[1:])
-    gamma = np.arctan2(rot[1:n, 1, 0], rot[1:n, 0, 0])
-    pos[1:n] = np.einsum("kji,kj->ki", _about_z(np.cos(gamma), np.sin(gamma)), pos[1:n])
+    cos_g, sin_g = rot[1:n, 0, 0], rot[1:n, 1, 0]  # the first column of Rz(γ) Rx(α)
+    pos[1:n] = np.einsum("kji,kj->ki", _about_z(cos_g, sin_g), pos[1:n])
     slide = np.asarray(arm.is_slide, dtype=bool)[: n - 1]
     table = np.zeros((n + 1, 12))
     table[:, 9:] = pos
     table[[0, n], :9] = rot[[0, n]].reshape(2, 9)
     table[1:n, COS_TWIST], table[1:n, SIN_TWIST] = rot[1:n, 2, 2], rot[1:n, 2, 1]
-    table[1:n, COS_TURN] = np.where(slide, np.cos(gamma), 1.0)
-    table[1:n, SIN_TURN] = np.where(slide, np.sin(gamma), 0.0)
+    table[1:n, COS_TURN] = np.where(slide, cos_g, 1.0)
+    table[1:n, SIN_TURN] = np.where(slide, sin_g, 0.0)
     offset = np.zeros(n)
-    offset[: n - 1] = np.where(slide, 0.0, gamma)
+    offset[: n - 1] = np.where(slide, 0.0, np.arctan2(sin_g, cos_g))
     return table, offset
 
 

@@ -50,7 +50,8 @@ class Work(NamedTuple):
     gram: np.ndarray
     """(6,) J Jᵀ of a position target's rows (xx, xy, xz, yy, yz, zz)."""
     jz: np.ndarray
-    """(6,) J z, the pull's direction seen by the task's rows."""
+    """(6,) J z of a position target's rows (the first three entries): the pull's direction
+    seen by the task."""
     jac: np.ndarray
     a: np.ndarray
     al: np.ndarray
